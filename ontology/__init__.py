@@ -1,0 +1,1 @@
+"""OWL ontology files and SPARQL queries."""

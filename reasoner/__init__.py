@@ -1,0 +1,1 @@
+"""Reasoning over demonstrations: recordings, attributes, C4.5, segments, knowledge."""

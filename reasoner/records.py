@@ -1,0 +1,151 @@
+"""Plain records shared by the pipeline stages.
+
+A recording is read as a :class:`Header` and a stream of :class:`Chunk` s:
+struct-of-arrays blocks of consecutive frames, already validated, converted
+to right-handed z-up axes, with left-out object poses carried forward.
+Every later stage (attributes, tree, segments, facts) works on these and
+never on the raw JSON.
+
+Hands and objects are referred to by index into ``Header.hands`` and
+``Header.objects``; ``-1`` means "nothing".
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["Connector", "ObjectSpec", "Header", "Chunk", "Skipped", "ReadReport",
+           "Attributes", "Segment",
+           "NOTHING"]
+
+NOTHING = -1
+
+
+@dataclass(frozen=True)
+class Connector:
+    """A connector in its object's own frame (paper section 3.2).
+
+    ``forward`` is the connector's own z axis, ``up`` its own y axis; both are
+    unit vectors.
+    """
+    id: str
+    pos: tuple[float, float, float]
+    forward: tuple[float, float, float]
+    up: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class ObjectSpec:
+    id: str
+    type: str
+    size: tuple[float, float, float] | None = None
+    connectors: tuple[Connector, ...] = ()
+
+
+@dataclass(frozen=True)
+class Header:
+    rate_hz: float
+    hands: tuple[str, ...]
+    objects: tuple[ObjectSpec, ...]
+    axes: str = "z-up"
+    task: str = ""
+    source: str = ""
+    extra: dict = field(default_factory=dict, compare=False)
+
+    def object_index(self, object_id: str) -> int:
+        return self._object_index()[object_id]
+
+    def _object_index(self) -> dict[str, int]:
+        cache = self.__dict__.get("_oi")
+        if cache is None:
+            cache = {o.id: i for i, o in enumerate(self.objects)}
+            object.__setattr__(self, "_oi", cache)
+        return cache
+
+
+@dataclass
+class Chunk:
+    """Consecutive frames of one recording, as arrays (n frames, H hands, O objects).
+
+    Optional fields of the format are ``None`` per frame when the recording
+    left them out for that frame (the attribute stage then derives them).
+    """
+    line: np.ndarray          # (n,) int64, line number of each frame in the file (1-based)
+    t: np.ndarray             # (n,) float64 seconds, strictly increasing
+    hand_pos: np.ndarray      # (n, H, 3) float64, metres, z-up
+    hand_quat: np.ndarray     # (n, H, 4) float64, [x, y, z, w], unit length
+    grip: np.ndarray          # (n, H) int8, 1 closed, 0 open
+    obj_pos: np.ndarray       # (n, O, 3) float64, last known pose carried forward
+    obj_quat: np.ndarray      # (n, O, 4) float64
+    held: list                # n entries: None, or tuple of H object indices (-1 nothing)
+    contacts: list            # n entries: None, or frozenset of (i, j) object index pairs, i < j
+    connectable: list         # n entries: None, or frozenset of ((oi, ci), (oj, cj)) pairs, sorted
+    events: list              # n entries: list of event dicts as written (may be empty)
+    truth: list               # n entries: None, or dict {"left": str|None, "right": ..., "both": ...}
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+
+@dataclass(frozen=True)
+class Skipped:
+    line: int
+    reason: str
+
+
+@dataclass
+class ReadReport:
+    """What the reader did with the input: nothing is dropped silently."""
+    path: str
+    frames: int = 0                      # frames delivered
+    skipped: list[Skipped] = field(default_factory=list)
+    truncated: bool = False              # the last line was cut off (and ignored)
+    unknown_fields: set[str] = field(default_factory=set)
+    complete: bool = False               # the whole input was read
+
+
+@dataclass
+class Attributes:
+    """Per-frame attributes of paper tables 1 and 3, as arrays over n frames.
+
+    Per hand (axis 1 follows ``Header.hands``): Moving, ObjectInHand,
+    ObjectActedOn, HandState. For two hands: ObjectDistance, Collide-flag,
+    Connect-flag, defined only on frames where both hands hold an object
+    (``both_valid``); elsewhere they are False.
+    """
+    line: np.ndarray          # (n,) int64
+    t: np.ndarray             # (n,) float64
+    moving: np.ndarray        # (n, H) bool
+    in_hand: np.ndarray       # (n, H) int32 object index, -1 Null
+    acted_on: np.ndarray      # (n, H) int32 object index, -1 Null
+    closed: np.ndarray        # (n, H) bool, HandState Close
+    speed: np.ndarray         # (n, H) float64 smoothed linear speed, m/s
+    angular: np.ndarray       # (n, H) float64 smoothed angular speed, rad/s
+    both_valid: np.ndarray    # (n,) bool: both hands hold objects of different assemblies
+    both_moving: np.ndarray   # (n,) bool: Moving for the pair (either hand moves)
+    close: np.ndarray         # (n,) bool: ObjectDistance close
+    collide: np.ndarray       # (n,) bool: Collide-flag
+    connect: np.ndarray       # (n,) bool: Connect-flag
+    distance: np.ndarray      # (n,) float64 distance between the held objects, nan when not both_valid
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+
+@dataclass(frozen=True)
+class Segment:
+    """A run of frames with one activity on one channel ("left", "right" or "both")."""
+    channel: str
+    activity: str
+    start: int                # index of the first frame in the recording (0-based)
+    end: int                  # index of the last frame, inclusive
+    t_start: float
+    t_end: float
+    object_in_hand: str | None = None
+    object_acted_on: str | None = None
+    objects: tuple[str, ...] = ()   # for "both": the two held objects (left's, right's)
+
+    @property
+    def frames(self) -> int:
+        return self.end - self.start + 1

@@ -1,0 +1,1 @@
+"""Activity rules (YAML): attributes, thresholds, activities, plans."""

@@ -1,0 +1,64 @@
+# Attributes of paper tables 1 and 3 and how the reasoner computes them.
+# Thresholds are in SI units (metres, seconds, radians). Every threshold named
+# here must be given; a user's rules folder may override any of them by
+# repeating this file's `thresholds` section with other values.
+version: 1
+thresholds:
+  # Moving (table 1: hand speed above c). Speeds are measured over a sliding
+  # window in time (not frames, so uneven frame times do not matter) and the
+  # state switches with hysteresis, so tracking jitter does not flicker it.
+  speed_window: 0.10      # s, window over which linear and angular speed are measured
+  speed_on: 0.08          # c, m/s: a still hand starts Moving above this
+  speed_off: 0.04         # m/s: a moving hand stops below this (and below angular_off)
+  angular_on: 0.60        # rad/s: a hand turning in place (revolving a part) is Moving
+  angular_off: 0.30       # rad/s
+  # ObjectActedOn (table 1: the object the hand approaches, distance -> 0).
+  acted_on_radius: 0.40   # m from the hand to the object's box
+  approach_speed: 0.05    # m/s the distance must shrink by for the hand to be approaching
+  acted_on_hold: 0.06     # m: a hand that has approached an object and stays this close keeps acting on it
+  # ObjectInHand when a recording has no `held` field (spec): the nearest
+  # object within this distance of the hand, when the grip closes.
+  grasp_radius: 0.06      # m from the hand to the object's box
+  # ObjectDistance (table 3): close when the held objects are nearer than alpha.
+  alpha: 0.10             # m, between the nearest connectors (object centres when there are none)
+  # Connect-flag (equations 1 and 2), when a recording has no `connectable` field.
+  epsilon_d: 0.02         # m between connector centres
+  epsilon_cos: 0.10       # d_forward + d_up
+  # Collide-flag when a recording has no `contacts` field: boxes overlap or
+  # are nearer than this.
+  contact_margin: 0.005   # m
+attributes:
+  - name: Moving
+    scope: [hand, both]
+    values: [Move, NotMove]
+    computed: >-
+      Move when the hand's smoothed linear speed exceeds speed_on or its
+      angular speed exceeds angular_on; back to NotMove when both fall below
+      speed_off and angular_off. For two hands: Move when either hand moves.
+  - name: ObjectInHand
+    scope: [hand]
+    values: [Something, Null]
+    computed: the object the hand holds (`held`, or derived with grasp_radius)
+  - name: ObjectActedOn
+    scope: [hand]
+    values: [Something, Null]
+    computed: >-
+      the nearest object within acted_on_radius that the hand approaches
+      faster than approach_speed, kept while the hand stays within
+      acted_on_hold of it; never the object in the hand
+  - name: HandState
+    scope: [hand]
+    values: [Open, Close]
+    computed: the controller's grip button
+  - name: ObjectDistance
+    scope: [both]
+    values: [far, close]
+    computed: distance between the two held objects below alpha
+  - name: CollideFlag
+    scope: [both]
+    values: ["True", "False"]
+    computed: the two held objects (or their sub-assemblies) touch
+  - name: ConnectFlag
+    scope: [both]
+    values: ["True", "False"]
+    computed: a connector pair of the two held objects meets equations 1 and 2

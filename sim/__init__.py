@@ -1,0 +1,1 @@
+"""Simulation: the virtual truss assembly in PyBullet, demonstrators, the UR5 robot."""
