@@ -1,0 +1,273 @@
+"""Figures of the evaluation: confusion heat map and activity timelines.
+
+matplotlib is imported inside the functions and only its Agg canvas is used
+(no pyplot, no global figure state), so importing this module is cheap and
+works without a display.
+
+Every function writes its figure to a temporary file in the folder of the
+target path and renames it into place: a failed write leaves neither a
+partial file nor a temporary one, and an older file at the path survives.
+"""
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from .evaluate import ACTIVITY_ORDER, Confusion, display_name, order_labels, segments_of
+
+__all__ = ["plot_confusion", "plot_timeline", "activity_colors", "save_figure"]
+
+_NONE_COLOR = "#f2f2f2"
+
+
+def _new_figure(width: float, height: float):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(width, height), dpi=100)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _check_format(fig, path: Path) -> str:
+    fmt = path.suffix.lower().lstrip(".")
+    supported = fig.canvas.get_supported_filetypes()
+    if fmt not in supported:
+        raise ValueError(f"cannot write {path}: unknown image format {path.suffix!r} "
+                         f"(use one of {', '.join('.' + f for f in sorted(supported))})")
+    return fmt
+
+
+def save_figure(fig, path, fmt: str | None = None) -> Path:
+    """Write a matplotlib figure to `path` through a temporary file in its folder.
+
+    The temporary file is renamed into place once complete and removed if
+    anything fails, so `path` is either the whole new figure or untouched.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        A figure with a canvas (e.g. Agg).
+    path : str or os.PathLike
+        Output file; the format follows the extension unless `fmt` is given.
+    fmt : str, optional
+        Format name as matplotlib knows it ("png", "svg", ...).
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    path = Path(path)
+    fmt = fmt or _check_format(fig, path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fig.savefig(fh, format=fmt, bbox_inches="tight")
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+    return path
+
+
+def activity_colors(labels: Sequence[str | None],
+                    order: Sequence[str] = ACTIVITY_ORDER) -> dict:
+    """A colour per activity, stable for the paper's activities.
+
+    The paper's activities (in `order`) get fixed colours of the ``tab10``
+    palette whatever else occurs; other labels take the following colours of
+    ``tab20``; ``None`` is light grey.
+
+    Examples
+    --------
+    >>> activity_colors(["Take", None])[None]
+    '#f2f2f2'
+    """
+    from matplotlib import colormaps
+    from matplotlib.colors import to_hex
+
+    tab10 = colormaps["tab10"].colors
+    tab20 = colormaps["tab20"].colors
+    out = {}
+    extra = 0
+    for label in order_labels(labels, order):
+        if label is None:
+            out[None] = _NONE_COLOR
+        elif label in order and list(order).index(label) < len(tab10):
+            out[label] = to_hex(tab10[list(order).index(label)])
+        else:
+            out[label] = to_hex(tab20[(2 * extra + 1) % len(tab20)])
+            extra += 1
+    return out
+
+
+def plot_confusion(confusion: Confusion, path, title: str = "Confusion matrix (% per actual activity)",
+                   *, cmap: str = "Blues") -> Path:
+    """Heat map of the row percentages of a confusion matrix, numbers in the cells.
+
+    Rows are the actual activity (with its frame count), columns the inferred
+    one, as in table 5 of the paper.
+
+    Parameters
+    ----------
+    confusion : Confusion
+        From :func:`vrdemo.reasoner.evaluate.confusion`.
+    path : str or os.PathLike
+        Output file; the format follows the extension (``.png``, ``.svg``,
+        ``.pdf``, ...).
+    title : str, optional
+    cmap : str, optional
+        matplotlib colour map name.
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+
+    Raises
+    ------
+    ValueError
+        If the extension is not an image format matplotlib writes.
+    OSError
+        If the folder is missing or not writable.
+    """
+    n = len(confusion.labels)
+    names = confusion.display_names
+    longest = max((len(s) for s in names), default=4)
+    side = max(3.0, 0.6 * n + 0.08 * longest + 1.5)
+    fig = _new_figure(side + 1.2, side)
+    fmt = _check_format(fig, Path(path))
+    ax = fig.add_subplot(1, 1, 1)
+    ax.set_title(title)
+    if n == 0:
+        ax.text(0.5, 0.5, "no frames", ha="center", va="center", transform=ax.transAxes)
+        ax.set_axis_off()
+        return save_figure(fig, path, fmt)
+    pct = confusion.percent()
+    im = ax.imshow(pct, cmap=cmap, vmin=0, vmax=100, aspect="equal")
+    size = 9 if n <= 10 else 7 if n <= 16 else 5
+    for i in range(n):
+        for j in range(n):
+            v = pct[i, j]
+            if v == 0:
+                text = "0"
+            else:
+                text = f"{v:.1f}" if v < 99.95 else "100"
+            ax.text(j, i, text, ha="center", va="center", fontsize=size,
+                    color="white" if v > 55 else "black")
+    support = confusion.support
+    ax.set_xticks(range(n), names, rotation=40, ha="right", rotation_mode="anchor")
+    ax.set_yticks(range(n), [f"{nm} ({int(s)})" for nm, s in zip(names, support)])
+    ax.set_xlabel("Inferred activity")
+    ax.set_ylabel("Actual activity (frames)")
+    ax.set_xticks(np.arange(n + 1) - 0.5, minor=True)
+    ax.set_yticks(np.arange(n + 1) - 0.5, minor=True)
+    ax.grid(which="minor", color="white", linewidth=1.5)
+    ax.tick_params(which="minor", length=0)
+    cb = fig.colorbar(im, ax=ax, fraction=0.046, pad=0.04)
+    cb.set_label("% of the actual activity's frames")
+    return save_figure(fig, path, fmt)
+
+
+def plot_timeline(times: Sequence[float], rows: Sequence[tuple[str, Sequence[str | None]]],
+                  path, title: str = "Activities over time", *,
+                  names: Mapping[str, str] | None = None,
+                  order: Sequence[str] = ACTIVITY_ORDER,
+                  colors: Mapping[str | None, str] | None = None) -> Path:
+    """One horizontal band per row of frame labels, coloured by activity.
+
+    Parameters
+    ----------
+    times : sequence of float
+        Time of every frame in seconds, increasing.
+    rows : sequence of (str, sequence)
+        ``(name, labels)`` drawn top to bottom, e.g. ``("left truth", ...)``,
+        ``("left predicted", ...)``; each has one label (str or ``None``) per
+        frame. A thin line separates rows whose names start with a different
+        word (the channel).
+    path : str or os.PathLike
+        Output file; the format follows the extension.
+    title : str, optional
+    names : mapping, optional
+        Display names for the legend (default: the paper's).
+    order : sequence of str, optional
+        Legend order (see :func:`vrdemo.reasoner.evaluate.order_labels`).
+    colors : mapping, optional
+        Colours by label, overriding :func:`activity_colors`.
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+
+    Raises
+    ------
+    ValueError
+        If a row's length differs from `times`, the times do not increase,
+        or the extension is not an image format matplotlib writes.
+    OSError
+        If the folder is missing or not writable.
+    """
+    t = np.asarray(times, dtype=float)
+    if t.ndim != 1:
+        raise ValueError("times must be one-dimensional")
+    if len(t) > 1 and not (np.diff(t) > 0).all():
+        raise ValueError("times must be strictly increasing")
+    for name, labels in rows:
+        if len(labels) != len(t):
+            raise ValueError(f"row {name!r} has {len(labels)} labels for {len(t)} times")
+    # frame i covers [edges[i], edges[i + 1])
+    step = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
+    edges = np.append(t, t[-1] + step) if len(t) else np.array([0.0, 1.0])
+
+    present = {x for _, labels in rows for x in labels}
+    palette = activity_colors(list(present), order)
+    if colors:
+        palette.update(colors)
+    height = 1.6 + 0.45 * max(len(rows), 1)
+    fig = _new_figure(11.0, height)
+    fmt = _check_format(fig, Path(path))
+    ax = fig.add_subplot(1, 1, 1)
+    ax.set_title(title)
+
+    from matplotlib.patches import Patch
+
+    n_rows = len(rows)
+    for r, (name, labels) in enumerate(rows):
+        y = n_rows - 1 - r
+        ax.broken_barh([(edges[0], edges[-1] - edges[0])], (y - 0.4, 0.8),
+                       facecolors=_NONE_COLOR, edgecolor="none")
+        by_label: dict = {}
+        for label, s, e in segments_of(list(labels), background=[None]):
+            by_label.setdefault(label, []).append((edges[s], edges[e] - edges[s]))
+        for label, spans in by_label.items():
+            ax.broken_barh(spans, (y - 0.4, 0.8), facecolors=palette[label],
+                           edgecolor="none")
+        if r and name.split()[:1] != rows[r - 1][0].split()[:1]:
+            ax.axhline(y + 0.5, color="0.3", linewidth=0.8)
+    ax.set_yticks(range(n_rows), [name for name, _ in reversed(rows)])
+    ax.set_ylim(-0.6, n_rows - 0.4)
+    ax.set_xlim(edges[0], edges[-1])
+    ax.set_xlabel("Time (s)")
+    for side in ("top", "right", "left"):
+        ax.spines[side].set_visible(False)
+    ax.tick_params(axis="y", length=0)
+
+    legend = [Patch(facecolor=palette[x], label=display_name(x, names))
+              for x in order_labels(present, order) if x is not None]
+    if None in present:
+        legend.append(Patch(facecolor=_NONE_COLOR, edgecolor="0.6",
+                            label="no activity"))
+    if legend:
+        ax.legend(handles=legend, loc="upper left", bbox_to_anchor=(1.01, 1.0),
+                  frameon=False, fontsize=9, title="Activity", title_fontsize=9)
+    return save_figure(fig, path, fmt)
