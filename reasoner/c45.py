@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import math
 import statistics
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
@@ -687,6 +687,8 @@ class C45:
             w = np.asarray(weights, dtype=float)
             if w.shape != (len(rows),) or (w < 0).any() or not np.isfinite(w).all():
                 raise ValueError("weights must be one finite non-negative number per row")
+            if not w.sum() > 0:
+                raise ValueError("the total weight must be positive")
         grower = _Grower(X, Y, len(classes), attributes, self.min_leaf, self.confidence,
                          self.prune, self.subtree_raising, float(w.sum()))
         root = grower.build(np.arange(len(rows)), w, w.copy())
@@ -697,7 +699,6 @@ class C45:
         self.classes_ = classes
         self.attributes_ = attributes
         self.tree_ = self._export(root, None, None)
-        self._compiled = None
         return self
 
     @staticmethod
@@ -826,12 +827,9 @@ class C45:
         counter = [0]
 
         def leaf_label(node: Node, parent: Node | None) -> str:
-            if node.n > 0 or parent is None:
-                d = node.dist if node.n > 0 else parent.dist if parent else node.dist
-                tot = sum(d.values()) or 1.0
-                return self._decide({c: v / tot for c, v in d.items()})
-            tot = parent.n
-            return self._decide({c: v / tot for c, v in parent.dist.items()})
+            # an empty leaf predicts from its parent's distribution, like predict_one
+            src = node if (node.n > 0 or parent is None) else parent
+            return self._decide({c: v / src.n for c, v in src.dist.items()})
 
         def emit(node: Node, parent: Node | None, depth: int) -> None:
             pad = "    " * depth
@@ -1000,7 +998,6 @@ class C45:
         model.classes_ = list(d["classes"])
         model.attributes_ = [Attribute(a["name"], a["kind"], tuple(a["values"])) for a in d["attributes"]]
         model.tree_ = node_of(d["tree"])
-        model._compiled = None
         return model
 
     @property

@@ -18,6 +18,7 @@ def test_csv_types_and_missing():
                     Attribute("weight", "numeric")]
     assert rows == [["red", 3.5, None], ["green", 1.0, 0.2], [None, 2.0, 0.4], ["red", None, 1.5]]
     assert y == ["apple", "pear", "apple", "apple"]
+    assert read_csv(DATA / "tiny.csv") == (atts, rows, y)
 
 
 def test_csv_named_numeric_class_column_is_text():
