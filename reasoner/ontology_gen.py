@@ -35,7 +35,7 @@ from .namespace import ACTIVITIES_IRI, BASE, ONTOLOGY_IRI, SWRL_VAR, VERSION_IRI
 from .rules import FEATURES, Rules, load_rules
 
 __all__ = ["class_name", "class_iri", "attribute_property", "value_iri", "scope_class",
-           "activities_graph", "write_activities", "core_graph", "write_core_rdfxml",
+           "activities_graph", "write_activities", "tree_to_swrl", "swrl_text", "value_name", "core_graph", "write_core_rdfxml",
            "ontology_dir", "CORE_TTL", "CORE_OWL", "ACTIVITIES_OWL", "main"]
 
 SWRL = Namespace("http://www.w3.org/2003/11/swrl#")
@@ -250,6 +250,51 @@ def swrl_text(head: str, scope_cls: str, pairs: list[tuple[str, str]]) -> str:
     """
     body = [f"{scope_cls}(?f)"] + [f"{p}(?f, {v})" for p, v in pairs]
     return ", ".join(body) + f" -> {head}(?f)"
+
+
+def tree_to_swrl(tree, scope: str, rules: Rules) -> list[str]:
+    """One SWRL rule (owlready2 syntax) per root-to-leaf path of a C4.5 tree.
+
+    Parameters
+    ----------
+    tree : C45
+        A fitted tree over the scope's attributes (``rules.FEATURES[scope]``),
+        with ``.paths()`` giving ``Path(conditions, label, n, errors)`` and
+        conditions ``(attribute, "==", value)``.
+    scope : {"hand", "both"}
+    rules : Rules
+        Names the head classes (see :func:`class_name`).
+
+    Returns
+    -------
+    list of str
+        E.g. ``"HandFrame(?f), moving(?f, Moving_Move), objectInHand(?f,
+        ObjectInHand_Null) -> Reach(?f)"``; a path without conditions (a
+        one-leaf tree) gives ``"HandFrame(?f) -> Reach(?f)"``.
+
+    Raises
+    ------
+    ValueError
+        A condition is not a nominal test (SWRL over the value individuals
+        cannot say ``<=``), or names an unknown attribute value.
+    """
+    out = []
+    for path in tree.paths():
+        pairs: list[tuple[str, str]] = []
+        for att, op, val in path.conditions:
+            att = getattr(att, "name", att)
+            if isinstance(att, int):
+                att = FEATURES[scope][att]
+            if op != "==":
+                raise ValueError(f"tree condition {att} {op} {val}: only nominal tests (==) "
+                                 "can be written as SWRL over attribute values")
+            if str(val) not in rules.attribute(att).values:
+                raise ValueError(f"tree condition {att} == {val}: not a value of {att}")
+            pair = (attribute_property(att), value_name(att, str(val)))
+            if pair not in pairs:
+                pairs.append(pair)
+        out.append(swrl_text(class_name(scope, str(path.label), rules), scope_class(scope), pairs))
+    return out
 
 
 def _serialize_xml(g: Graph) -> bytes:
