@@ -1,0 +1,235 @@
+"""The core ontology, the generated activity definitions and the owlready2 adapter."""
+from __future__ import annotations
+
+import socket
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from rdflib import Graph, Literal, URIRef
+from rdflib.collection import Collection
+from rdflib.compare import isomorphic
+from rdflib.namespace import OWL, RDF, RDFS
+
+from vrdemo.reasoner import ontology_gen as gen
+from vrdemo.reasoner.namespace import (ACTIVITIES_IRI, BASE, ONTOLOGY_IRI, SOMA,
+                                       VERSION_IRI, VR)
+from vrdemo.reasoner.rules import load_rules
+
+ONTO = gen.ontology_dir()
+EXTRA = Path(__file__).parent / "data" / "ontology"
+HAVE_JAVA = True
+try:
+    from vrdemo.reasoner import owl
+    owl.java_executable()
+except Exception:  # noqa: BLE001 - no Java (or no owlready2): the java tests skip
+    HAVE_JAVA = False
+java = pytest.mark.skipif(not HAVE_JAVA, reason="needs a Java runtime")
+
+CORE_CLASSES = [VR.Frame, VR.Hand, VR.HandFrame, VR.PhysicalObject, VR.Connector,
+                VR.Recording, VR.AttributeValue, VR.Activity, VR.OneHandActivity,
+                VR.TwoHandActivity, VR.Idle, VR.Reach, VR.Take, VR.Release,
+                VR.PutSomethingSomewhere, VR.TwoHandIdle, VR.Approach, VR.Revolve,
+                VR.PinInHole, VR.Segment, VR.TaskGraph, VR.TaskStep, VR.Effect, VR.Snap,
+                VR.ContactState, VR.LinkageState, VR.MovingValue, VR.ConnectFlagValue]
+ATTR_PROPS = [VR.moving, VR.objectInHand, VR.objectActedOn, VR.handState,
+              VR.objectDistance, VR.collideFlag, VR.connectFlag]
+
+
+@pytest.fixture(scope="module")
+def core():
+    return gen.core_graph()
+
+
+def test_core_turtle_has_ontology_header_and_classes(core):
+    onto = URIRef(ONTOLOGY_IRI)
+    assert (onto, RDF.type, OWL.Ontology) in core
+    assert (onto, OWL.versionIRI, URIRef(VERSION_IRI)) in core
+    for c in CORE_CLASSES:
+        assert (c, RDF.type, OWL.Class) in core, c
+    for p in ATTR_PROPS:
+        assert (p, RDF.type, OWL.FunctionalProperty) in core, p
+        assert (p, RDFS.subPropertyOf, VR.hasAttributeValue) in core
+    assert (VR.TwoHandIdle, RDFS.subClassOf, VR.TwoHandActivity) in core
+    assert (VR.Reach, RDFS.subClassOf, VR.OneHandActivity) in core
+    assert (VR.dependsOn, RDF.type, OWL.TransitiveProperty) in core
+    assert (VR.next, RDF.type, OWL.TransitiveProperty) not in core
+    assert (VR.next, RDFS.subPropertyOf, VR.precedes) in core
+
+
+def test_core_uses_only_declared_namespace_terms(core):
+    """Every core-namespace IRI in the Turtle is a term of the closed ``VR`` namespace."""
+    terms = {str(t) for t in core.all_nodes() if isinstance(t, URIRef) and str(t).startswith(BASE)}
+    for t in terms:
+        getattr(VR, t[len(BASE):])  # raises AttributeError for an undeclared term
+
+
+def test_value_classes_closed_and_values_different(core):
+    different = set()
+    for node in core.subjects(RDF.type, OWL.AllDifferent):
+        different |= set(Collection(core, core.value(node, OWL.distinctMembers)))
+    for att in load_rules().attributes:
+        cls = VR[f"{att.name}Value"]
+        (eq,) = core.objects(cls, OWL.equivalentClass)
+        members = set(Collection(core, core.value(eq, OWL.oneOf)))
+        assert members == {gen.value_iri(att.name, v) for v in att.values}
+        assert members <= different
+
+
+def test_soma_alignment_declared_locally(core):
+    expected = {VR.Reach: "Reaching", VR.Take: "Grasping", VR.Release: "Releasing",
+                VR.PutSomethingSomewhere: "Placing", VR.PinInHole: "Assembling"}
+    for cls, soma in expected.items():
+        assert (cls, RDFS.subClassOf, SOMA[soma]) in core
+    assert (VR.ContactState, OWL.equivalentClass, SOMA.ContactState) in core
+    assert (VR.LinkageState, OWL.equivalentClass, SOMA.LinkageState) in core
+    for name in ("Reaching", "Grasping", "Releasing", "PickingUp", "PuttingDown", "Placing",
+                 "Assembling", "ContactState", "LinkageState"):
+        assert (SOMA[name], RDF.type, OWL.Class) in core
+        assert (SOMA[name], RDFS.isDefinedBy, URIRef("http://www.ease-crc.org/ont/SOMA.owl")) in core
+        assert any(core.triples((None, None, SOMA[name]))), f"SOMA:{name} is not aligned to"
+
+
+def test_rdfxml_copy_equals_turtle(core):
+    copy = Graph().parse(str(ONTO / gen.CORE_OWL), format="xml")
+    assert isomorphic(copy, core), "run python -m vrdemo.reasoner.ontology_gen"
+
+
+def test_generated_activities_up_to_date():
+    committed = Graph().parse(str(ONTO / gen.ACTIVITIES_OWL), format="xml")
+    assert isomorphic(committed, gen.activities_graph(load_rules())), \
+        "ontology/activities.owl is stale: run python -m vrdemo.reasoner.ontology_gen"
+
+
+def test_no_file_imports_anything():
+    for name in (gen.CORE_TTL, gen.CORE_OWL, gen.ACTIVITIES_OWL):
+        g = Graph().parse(str(ONTO / name), format="turtle" if name.endswith(".ttl") else "xml")
+        assert not list(g.triples((None, OWL.imports, None))), name
+
+
+def test_activity_definitions_from_rules():
+    rules = load_rules()
+    g = gen.activities_graph(rules)
+    (eq,) = g.objects(VR.Reach, OWL.equivalentClass)
+    members = list(Collection(g, g.value(eq, OWL.intersectionOf)))
+    assert members[0] == VR.HandFrame
+    got = {(g.value(m, OWL.onProperty), g.value(m, OWL.hasValue)) for m in members[1:]}
+    assert got == {(VR.moving, VR.Moving_Move), (VR.objectInHand, VR.ObjectInHand_Null),
+                   (VR.objectActedOn, VR.ObjectActedOn_Something), (VR.handState, VR.HandState_Open)}
+    (eq,) = g.objects(VR.TwoHandIdle, OWL.equivalentClass)
+    assert list(Collection(g, g.value(eq, OWL.intersectionOf)))[0] == VR.Frame
+    assert (VR.TwoHandIdle, VR.label, Literal("Idle")) in g
+    assert len(list(g.subjects(RDF.type, URIRef("http://www.w3.org/2003/11/swrl#Imp")))) == 9
+    labels = {str(o) for s in g.subjects(RDF.type, URIRef("http://www.w3.org/2003/11/swrl#Imp"))
+              for o in g.objects(s, RDFS.label)}
+    assert ("HandFrame(?f), moving(?f, Moving_Move), objectInHand(?f, ObjectInHand_Null), "
+            "objectActedOn(?f, ObjectActedOn_Something), handState(?f, HandState_Open) -> Reach(?f)"
+            ) in labels
+
+
+def test_user_activities_get_classes(tmp_path):
+    rules = load_rules([EXTRA])
+    assert gen.class_name("hand", "Hold", rules) == "Hold"
+    assert gen.class_name("both", "Take", rules) == "TwoHandTake"
+    assert gen.class_name("both", "Idle", rules) == "TwoHandIdle"
+    assert gen.class_name("hand", "Grasp", rules) == "Take"
+    out = tmp_path / "mine.owl"
+    proc = subprocess.run([sys.executable, "-m", "vrdemo.reasoner.ontology_gen", "--rules",
+                           str(EXTRA), "-o", str(out)], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    g = Graph().parse(str(out), format="xml")
+    for cls in ("Hold", "TwoHandTake", "TwoHandIdle", "Reach"):
+        assert (URIRef(BASE + cls), OWL.equivalentClass, None) in g, cls
+    assert isomorphic(g, gen.activities_graph(rules))
+
+
+def test_cli_refuses_rules_without_output():
+    proc = subprocess.run([sys.executable, "-m", "vrdemo.reasoner.ontology_gen", "--rules",
+                           str(EXTRA)], capture_output=True, text=True)
+    assert proc.returncode == 2 and "--output" in proc.stderr
+
+
+def test_serialisation_is_stable():
+    rules = load_rules()
+    assert gen._serialize_xml(gen.activities_graph(rules)) == (ONTO / gen.ACTIVITIES_OWL).read_bytes()
+
+
+def test_tree_to_swrl_one_rule_per_path():
+    from vrdemo.reasoner.c45 import Path as TreePath
+
+    class Fake:
+        def paths(self):
+            return [TreePath((("Moving", "==", "Move"), ("ObjectInHand", "==", "Null")), "Reach", 10, 0),
+                    TreePath((("Moving", "==", "NotMove"),), "Idle", 5, 0)]
+
+    rules = load_rules()
+    assert gen.tree_to_swrl(Fake(), "hand", rules) == [
+        "HandFrame(?f), moving(?f, Moving_Move), objectInHand(?f, ObjectInHand_Null) -> Reach(?f)",
+        "HandFrame(?f), moving(?f, Moving_NotMove) -> Idle(?f)"]
+    assert gen.tree_to_swrl(Fake(), "both", rules)[1] == "Frame(?f), moving(?f, Moving_NotMove) -> TwoHandIdle(?f)"
+
+    class Numeric:
+        def paths(self):
+            return [TreePath((("Moving", "<=", 0.5),), "Reach", 1, 0)]
+
+    with pytest.raises(ValueError, match="nominal"):
+        gen.tree_to_swrl(Numeric(), "hand", rules)
+
+
+def test_loading_never_opens_a_socket(monkeypatch):
+    owl_mod = pytest.importorskip("vrdemo.reasoner.owl")
+
+    def refuse(*a, **k):
+        raise AssertionError(f"network access while loading: {a!r}")
+
+    monkeypatch.setattr(socket.socket, "connect", refuse)
+    monkeypatch.setattr(socket.socket, "connect_ex", refuse)
+    monkeypatch.setattr(socket, "create_connection", refuse)
+    world = owl_mod.new_world()
+    core = owl_mod.load_core(world)
+    acts = owl_mod.load_activities(world)
+    assert world[BASE + "Reach"] is not None and world[BASE + "TwoHandIdle"] is not None
+    assert world[BASE + "Moving_Move"] is not None
+    assert len(list(world.rules())) == 9
+    assert core.imported_ontologies == [] and acts.imported_ontologies == []
+    for name in (gen.CORE_TTL, gen.CORE_OWL, gen.ACTIVITIES_OWL):
+        Graph().parse(str(ONTO / name), format="turtle" if name.endswith(".ttl") else "xml")
+    owl_mod.load_activities(owl_mod.new_world(), gen._serialize_xml(gen.activities_graph(load_rules([EXTRA]))))
+
+
+def test_java_missing_is_one_clear_error(monkeypatch):
+    owl_mod = pytest.importorskip("vrdemo.reasoner.owl")
+    import owlready2
+    from vrdemo.reasoner.crosscheck import run_crosscheck
+
+    monkeypatch.setattr(owlready2, "JAVA_EXE", "/nonexistent/java")
+    with pytest.raises(owl_mod.ReasonerUnavailable) as e:
+        run_crosscheck({}, load_rules())
+    msg = str(e.value)
+    assert "\n" not in msg and "Java not found" in msg and "default-jre-headless" in msg
+
+
+@pytest.mark.java
+@java
+def test_hermit_classifies_hand_made_frames():
+    world = owl.new_world()
+    owl.load_core(world)
+    owl.load_activities(world, gen._serialize_xml(gen.activities_graph(load_rules(), swrl=False)))
+    hand = owl.add_individuals(world, "hand", [
+        {"Moving": "Move", "ObjectInHand": "Null", "ObjectActedOn": "Something", "HandState": "Open"},
+        {"Moving": "NotMove", "ObjectInHand": "Something", "ObjectActedOn": "Null", "HandState": "Close"},
+        {"Moving": "Move", "ObjectInHand": "Something", "ObjectActedOn": "Something", "HandState": "Open"},
+    ])
+    both = owl.add_individuals(world, "both", [
+        {"Moving": "Move", "ObjectDistance": "close", "CollideFlag": "True", "ConnectFlag": "True"},
+        {"Moving": "NotMove", "ObjectDistance": "far", "CollideFlag": "False", "ConnectFlag": "False"},
+    ])
+    t = owl.run_hermit(world, 5)
+    acts = ["Idle", "Reach", "Take", "Release", "PutSomethingSomewhere", "TwoHandIdle",
+            "Approach", "Revolve", "PinInHole"]
+    assert [owl.types_of(i, acts) for i in hand] == [("Reach",), ("Take",), ()]
+    assert [owl.types_of(i, acts) for i in both] == [("PinInHole",), ("TwoHandIdle",)]
+    assert owl.types_of(hand[0], ["OneHandActivity", "Activity"]) == ("Activity", "OneHandActivity")
+    assert world[str(SOMA.Reaching)] in hand[0].INDIRECT_is_a
+    assert t.seconds < 30
