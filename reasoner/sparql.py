@@ -1,0 +1,352 @@
+"""Read-only SPARQL over facts and task graphs, with pyoxigraph as the engine.
+
+rdflib evaluates property paths recursively (a ``vr:next+`` over a chain of
+about a thousand steps fails with RecursionError) and is 10 to 30 times
+slower, so queries run in an in-memory :class:`pyoxigraph.Store`. Users who
+hold an rdflib Graph hand it over as it is; it is copied into the store.
+
+Before anything runs, the query is tokenised (comments, strings and IRIs
+skipped) and refused with a :class:`QueryError` when it is an update
+(INSERT, DELETE, LOAD, CLEAR, CREATE, DROP, ...), uses ``SERVICE``, or uses a
+prefix that is neither declared nor a default one. The default prefixes
+(:data:`DEFAULT_PREFIXES`) are ``vr:``, ``data:``, ``rdf:``, ``rdfs:``,
+``xsd:`` and ``owl:``; a query's own declaration wins.
+
+Example queries ship in ``vrdemo/ontology/queries/*.rq`` (:func:`shipped_query`).
+Queries with a placeholder (``steps_depending_on.rq`` uses ``?step``) are
+answered for all values when it is left unbound, or for one value bound by
+the caller with ``bindings={"step": "data:demo/step/7"}`` (a pre-bound
+variable, SPARQL SEP-0007 substitution).
+"""
+from __future__ import annotations
+
+import os
+import re
+from importlib import resources
+from typing import Mapping
+
+import pyoxigraph as ox
+
+from .namespace import BASE, DATA
+
+__all__ = ["QueryError", "DEFAULT_PREFIXES", "run_query", "load_store", "check_query",
+           "shipped_query", "shipped_queries"]
+
+DEFAULT_PREFIXES = {
+    "vr": BASE,
+    "data": str(DATA),
+    "rdf": "http://www.w3.org/1999/02/22-rdf-syntax-ns#",
+    "rdfs": "http://www.w3.org/2000/01/rdf-schema#",
+    "xsd": "http://www.w3.org/2001/XMLSchema#",
+    "owl": "http://www.w3.org/2002/07/owl#",
+}
+_FLOATS = {DEFAULT_PREFIXES["xsd"] + t for t in ("double", "float", "decimal")}
+
+_QUERY_FORMS = {"SELECT", "ASK", "CONSTRUCT", "DESCRIBE"}
+_UPDATE_WORDS = {"INSERT", "DELETE", "LOAD", "CLEAR", "CREATE", "DROP", "COPY", "MOVE", "ADD", "WITH"}
+
+
+class QueryError(ValueError):
+    """A query that is refused, does not parse, or a source that is not RDF.
+
+    The message is one line.
+    """
+
+
+# --------------------------------------------------------------------------- lexer
+
+_TOKEN = re.compile(r"""
+    (?P<ws>\s+)
+  | (?P<comment>\#[^\n]*)
+  | (?P<string>'''(?:[^'\\]|\\.|'(?!''))*'''|\"\"\"(?:[^"\\]|\\.|"(?!""))*\"\"\"
+               |'(?:[^'\\\n]|\\.)*'|"(?:[^"\\\n]|\\.)*")
+  | (?P<iri><[^<>"{}|^`\\\x00-\x20]*>)
+  | (?P<var>[?$][\w]+)
+  | (?P<bnode>_:[\w.\-]*)
+  | (?P<pname>(?:[A-Za-z\u00C0-\uFFFD][\w.\-]*)?:(?:[\w\-:%.]|\\.)*)
+  | (?P<word>[A-Za-z_][\w]*)
+  | (?P<number>[0-9]+(?:\.[0-9]*)?(?:[eE][+-]?[0-9]+)?)
+  | (?P<punct>\^\^|\|\||&&|!=|<=|>=|.)
+""", re.VERBOSE | re.DOTALL)
+
+
+def _tokens(query: str):
+    """(kind, text, line, column) for every token but whitespace and comments."""
+    line, col_start = 1, 0
+    for m in _TOKEN.finditer(query):
+        kind, text = m.lastgroup, m.group()
+        if kind not in ("ws", "comment"):
+            if kind == "pname":
+                text = text.rstrip(".")     # "vr:Frame." ends a triple
+            yield kind, text, line, m.start() - col_start + 1
+        nl = text.count("\n") if kind in ("ws", "string") else 0
+        if nl:
+            line += nl
+            col_start = m.start() + text.rindex("\n") + 1
+
+
+def check_query(query: str) -> dict[str, str]:
+    """Refuse what must not run; return the prefixes the query declares.
+
+    Raises
+    ------
+    QueryError
+        An update, a ``SERVICE`` clause, an unknown prefix, or no query form.
+
+    Examples
+    --------
+    >>> check_query("PREFIX ex: <http://example.org/> SELECT * { ?s ex:p ?o }")
+    {'ex': 'http://example.org/'}
+    >>> check_query("# a comment\\nPREFIX x: <http://x/>\\nDROP ALL")  # doctest: +IGNORE_EXCEPTION_DETAIL
+    Traceback (most recent call last):
+    ...
+    QueryError: refused at line 3, column 1: DROP is an update; only SELECT, ASK, CONSTRUCT and DESCRIBE queries run
+    """
+    toks = list(_tokens(query))
+    declared: dict[str, str] = {}
+    i = 0
+    while i < len(toks) and toks[i][0] == "word" and toks[i][1].upper() in ("PREFIX", "BASE"):
+        if toks[i][1].upper() == "PREFIX":
+            if i + 2 >= len(toks) or toks[i + 1][0] != "pname" or toks[i + 2][0] != "iri":
+                _, text, ln, col = toks[i]
+                raise QueryError(f"syntax error at line {ln}, column {col}: PREFIX needs a name and an <IRI>")
+            declared[toks[i + 1][1][:-1]] = toks[i + 2][1][1:-1]
+            i += 3
+        else:
+            i += 2
+    for kind, text, ln, col in toks:
+        up = text.upper()
+        if kind == "word" and up in _UPDATE_WORDS:
+            raise QueryError(f"refused at line {ln}, column {col}: {up} is an update; "
+                             "only SELECT, ASK, CONSTRUCT and DESCRIBE queries run")
+        if kind == "word" and up == "SERVICE":
+            raise QueryError(f"refused at line {ln}, column {col}: SERVICE (federated query) is not allowed")
+    if i >= len(toks) or toks[i][0] != "word" or toks[i][1].upper() not in _QUERY_FORMS:
+        where = f"line {toks[i][2]}, column {toks[i][3]}" if i < len(toks) else "the end"
+        raise QueryError(f"syntax error at {where}: expected SELECT, ASK, CONSTRUCT or DESCRIBE")
+    for kind, text, ln, col in toks[i:]:
+        if kind == "pname":
+            prefix = text.split(":", 1)[0]
+            if prefix not in declared and prefix not in DEFAULT_PREFIXES:
+                raise QueryError(f"unknown prefix '{prefix}:' at line {ln}, column {col} "
+                                 f"(declare it with PREFIX {prefix}: <...>)")
+    return declared
+
+
+# --------------------------------------------------------------------------- store
+
+_FORMATS = {".ttl": ox.RdfFormat.TURTLE, ".nt": ox.RdfFormat.N_TRIPLES, ".nq": ox.RdfFormat.N_QUADS,
+            ".trig": ox.RdfFormat.TRIG, ".n3": ox.RdfFormat.N3, ".rdf": ox.RdfFormat.RDF_XML,
+            ".owl": ox.RdfFormat.RDF_XML, ".xml": ox.RdfFormat.RDF_XML, ".jsonld": ox.RdfFormat.JSON_LD}
+
+
+def load_store(source) -> ox.Store:
+    """An in-memory pyoxigraph Store holding ``source``.
+
+    ``source`` is a path (``.ttl``, ``.nt``, ``.nq``, ``.trig``, ``.rdf``,
+    ``.owl``), an rdflib Graph, or a Store (returned as it is).
+    """
+    if isinstance(source, ox.Store):
+        return source
+    store = ox.Store()
+    if isinstance(source, (str, os.PathLike)):
+        path = os.fspath(source)
+        fmt = _FORMATS.get(os.path.splitext(path)[1].lower())
+        if fmt is None:
+            raise QueryError(f"{path}: not an RDF file name (use .ttl, .nt, .nq, .trig, .rdf or .owl)")
+        if not os.path.isfile(path):
+            raise QueryError(f"{path}: no such file")
+        try:
+            store.bulk_load(path=path, format=fmt)
+        except (SyntaxError, ValueError, OSError) as e:
+            first = str(e).splitlines()[0] if str(e) else type(e).__name__
+            raise QueryError(f"{path}: not RDF ({fmt.name}): {first}") from None
+        return store
+    try:
+        from rdflib import Graph
+    except ImportError:     # pragma: no cover
+        Graph = ()
+    if isinstance(source, Graph):
+        data = source.serialize(format="nt", encoding="utf-8")
+        store.bulk_load(data, format=ox.RdfFormat.N_TRIPLES)
+        return store
+    raise QueryError(f"cannot query a {type(source).__name__}: give an RDF file, an rdflib Graph or a Store")
+
+
+# --------------------------------------------------------------------------- terms
+
+def _expand(value: str, prefixes: Mapping[str, str]) -> str | None:
+    if value.startswith("<") and value.endswith(">"):
+        return value[1:-1]
+    if re.match(r"^(https?|urn|file|mailto):", value):
+        return value
+    if ":" in value:
+        p, local = value.split(":", 1)
+        if p in prefixes:
+            return prefixes[p] + local
+    return None
+
+
+def _to_term(value, prefixes):
+    """A pyoxigraph term for a binding: rdflib terms, IRIs, prefixed names, numbers, strings."""
+    if isinstance(value, (ox.NamedNode, ox.Literal, ox.BlankNode)):
+        return value
+    try:
+        from rdflib import BNode, Literal, URIRef
+        if isinstance(value, URIRef):
+            return ox.NamedNode(str(value))
+        if isinstance(value, BNode):
+            return ox.BlankNode(str(value))
+        if isinstance(value, Literal):
+            if value.language:
+                return ox.Literal(str(value), language=value.language)
+            if value.datatype:
+                return ox.Literal(str(value), datatype=ox.NamedNode(str(value.datatype)))
+            return ox.Literal(str(value))
+    except ImportError:     # pragma: no cover
+        pass
+    if isinstance(value, bool):
+        return ox.Literal("true" if value else "false", datatype=ox.NamedNode(DEFAULT_PREFIXES["xsd"] + "boolean"))
+    if isinstance(value, int):
+        return ox.Literal(str(value), datatype=ox.NamedNode(DEFAULT_PREFIXES["xsd"] + "integer"))
+    if isinstance(value, float):
+        return ox.Literal(repr(value), datatype=ox.NamedNode(DEFAULT_PREFIXES["xsd"] + "double"))
+    if isinstance(value, str):
+        iri = _expand(value, prefixes)
+        return ox.NamedNode(iri) if iri is not None else ox.Literal(value)
+    raise QueryError(f"cannot bind a {type(value).__name__} ({value!r})")
+
+
+def _short(term, prefixes: Mapping[str, str]) -> str:
+    if term is None:
+        return ""
+    if isinstance(term, ox.NamedNode):
+        iri = term.value
+        best = None
+        for p, ns in prefixes.items():
+            if iri.startswith(ns) and (best is None or len(ns) > len(prefixes[best])):
+                best = p
+        return f"{best}:{iri[len(prefixes[best]):]}" if best is not None else f"<{iri}>"
+    if isinstance(term, ox.Literal):
+        if term.language:
+            return f"{term.value}@{term.language}"
+        if term.datatype.value in _FLOATS:
+            try:
+                return f"{float(term.value):.10g}"
+            except ValueError:
+                return term.value
+        return term.value
+    if isinstance(term, ox.BlankNode):
+        return f"_:{term.value}"
+    return str(term)
+
+
+def _table(rows: list[list[str]], header: list[str]) -> str:
+    widths = [max([len(h)] + [len(r[k]) for r in rows]) for k, h in enumerate(header)]
+    def fmt(cells):
+        return "  ".join(c.ljust(w) for c, w in zip(cells, widths)).rstrip()
+    lines = [fmt(header), "  ".join("-" * w for w in widths)]
+    lines += [fmt(r) for r in rows]
+    lines.append(f"({len(rows)} row{'s' if len(rows) != 1 else ''})")
+    return "\n".join(lines) + "\n"
+
+
+# --------------------------------------------------------------------------- run
+
+def run_query(source, query: str, fmt: str = "table", bindings: Mapping[str, object] | None = None) -> str:
+    """Run a read-only SPARQL query and return its answer as text.
+
+    Parameters
+    ----------
+    source : str, os.PathLike, rdflib.Graph or pyoxigraph.Store
+        An RDF file (by extension), a graph or a store.
+    query : str
+        SPARQL 1.1 query; the default prefixes need no declaration.
+    fmt : {"table", "csv", "json"}
+        Aligned text table (IRIs shortened with the prefixes), SPARQL CSV, or
+        SPARQL JSON results. CONSTRUCT and DESCRIBE always give N-Triples.
+    bindings : dict, optional
+        Variable name (without ``?``) -> value, pre-bound before the query
+        runs: an rdflib term, ``"<iri>"``, a full ``http(s)://`` IRI, a
+        prefixed name (``"data:demo/step/3"``), an int, float or bool, or a
+        plain string (a literal).
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    QueryError
+        Refused query, syntax error (with its line and column), unknown
+        prefix, bad source.
+
+    Examples
+    --------
+    >>> from rdflib import Graph, URIRef
+    >>> from vrdemo.reasoner.namespace import VR
+    >>> g = Graph(); _ = g.add((URIRef(DATA + "demo/step/0"), VR.next, URIRef(DATA + "demo/step/1")))
+    >>> print(run_query(g, "SELECT ?a ?b { ?a vr:next ?b }"), end="")
+    a                 b
+    ----------------  ----------------
+    data:demo/step/0  data:demo/step/1
+    (1 row)
+    """
+    if fmt not in ("table", "csv", "json"):
+        raise QueryError(f"unknown output format {fmt!r} (use table, csv or json)")
+    declared = check_query(query)
+    store = load_store(source)
+    defaults = {p: ns for p, ns in DEFAULT_PREFIXES.items() if p not in declared}
+    prefixes = {**DEFAULT_PREFIXES, **declared}
+    subs = None
+    if bindings:
+        subs = {ox.Variable(k.lstrip("?$")): _to_term(v, prefixes) for k, v in bindings.items()}
+    try:
+        result = store.query(query, prefixes=defaults, substitutions=subs)
+    except SyntaxError as e:
+        raise QueryError(_syntax_message(str(e))) from None
+    except OSError as e:
+        raise QueryError(f"query failed: {str(e).splitlines()[0]}") from None
+    if isinstance(result, ox.QueryBoolean):
+        if fmt == "table":
+            return ("true" if bool(result) else "false") + "\n"
+        return result.serialize(format=_RESULTS[fmt]).decode("utf-8")
+    if isinstance(result, ox.QueryTriples):
+        return result.serialize(format=ox.RdfFormat.N_TRIPLES).decode("utf-8")
+    if fmt != "table":
+        return result.serialize(format=_RESULTS[fmt]).decode("utf-8")
+    names = [v.value for v in result.variables]
+    rows = [[_short(sol[k], prefixes) for k in range(len(names))] for sol in result]
+    return _table(rows, names)
+
+
+_RESULTS = {"csv": ox.QueryResultsFormat.CSV, "json": ox.QueryResultsFormat.JSON}
+
+
+def _syntax_message(msg: str) -> str:
+    """One line: ``syntax error at line L, column C: <what was expected>``."""
+    first = " ".join(msg.split())
+    m = re.match(r"error at (\d+):(\d+):\s*(.*)", first)
+    if m:
+        line, col, rest = m.groups()
+        if len(rest) > 120:
+            rest = rest[:117] + "..."
+        return f"syntax error at line {line}, column {col}: {rest}"
+    return f"syntax error: {first[:160]}"
+
+
+# --------------------------------------------------------------------------- shipped
+
+def shipped_queries() -> list[str]:
+    """Names of the example queries in ``vrdemo/ontology/queries/`` (without ``.rq``)."""
+    folder = resources.files("vrdemo.ontology").joinpath("queries")
+    return sorted(p.name[:-3] for p in folder.iterdir() if p.name.endswith(".rq"))
+
+
+def shipped_query(name: str) -> str:
+    """Text of a shipped example query, by name (``"time_per_activity"``)."""
+    name = name[:-3] if name.endswith(".rq") else name
+    p = resources.files("vrdemo.ontology").joinpath("queries", name + ".rq")
+    if not p.is_file():
+        raise QueryError(f"no shipped query {name!r} (known: {', '.join(shipped_queries())})")
+    return p.read_text(encoding="utf-8")
