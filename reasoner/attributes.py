@@ -1,0 +1,599 @@
+"""Per-frame attributes (paper section 3.3, tables 1 and 3), batch and streaming.
+
+Per hand: Moving, ObjectInHand, ObjectActedOn, HandState. For two hands
+holding parts: ObjectDistance, Collide-flag, Connect-flag.
+
+Moving uses smoothed linear *and* angular speed: both are measured over a
+window of ``speed_window`` seconds centred on the frame (so a frame's
+attributes are known ``speed_window / 2`` seconds after it was recorded) and
+switch with hysteresis (``speed_on``/``speed_off``, ``angular_on``/
+``angular_off``), so tracking jitter does not flicker it and a hand that
+turns a part in place still counts as moving.
+
+Two forms give identical results (a test checks it):
+
+- :func:`compute_attributes` works on whole :class:`~.records.Chunk` s with
+  numpy (the form ``vrdemo reason`` uses);
+- :class:`StreamingAttributes` takes one frame at a time and returns the
+  attributes of every frame whose window has become complete.
+
+Both call the same array kernels (element-wise arithmetic only, so a batch
+of one frame and a batch of a million round identically) and the same
+per-frame state machine (hysteresis, held objects, acted-on object,
+sub-assemblies joined by snaps).
+"""
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from .geometry import quat_conj_rotate, quat_rotate, rotation_chord
+from .records import Attributes, Chunk, Header
+
+__all__ = ["compute_attributes", "StreamingAttributes", "FrameInput", "AttributeEngine"]
+
+
+@dataclass
+class FrameInput:
+    """One frame for the streaming form (already validated, z-up, full object poses)."""
+    t: float
+    hand_pos: np.ndarray           # (H, 3)
+    hand_quat: np.ndarray          # (H, 4)
+    grip: tuple                    # H ints
+    obj_pos: np.ndarray            # (O, 3)
+    obj_quat: np.ndarray           # (O, 4)
+    held: tuple | None = None
+    contacts: frozenset | None = None
+    connectable: frozenset | None = None
+    events: tuple = ()
+    line: int = 0
+
+
+# --------------------------------------------------------------------------
+# array kernels (any leading shape)
+
+def _window_speeds(t_lo, t_hi, p_lo, p_hi, q_lo, q_hi):
+    """Linear speed, angular speed and velocity between two poses of each hand."""
+    dt = t_hi - t_lo                                   # (n,)
+    ok = dt > 0.0
+    inv = np.where(ok, 1.0 / np.where(ok, dt, 1.0), 0.0)[:, None]
+    d = p_hi - p_lo                                    # (n, H, 3)
+    vel = d * inv[..., None]
+    speed = np.sqrt(d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2]) * inv
+    angular = 2.0 * rotation_chord(q_lo, q_hi) * inv
+    return speed, angular, vel
+
+
+def _object_axes(q):
+    """Rows of each object's rotation matrix: its own x, y, z axes in world (..., 3, 3)."""
+    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    out = np.empty(q.shape[:-1] + (3, 3))
+    out[..., 0, 0] = 1.0 - 2.0 * (y * y + z * z)
+    out[..., 0, 1] = 2.0 * (x * y + z * w)
+    out[..., 0, 2] = 2.0 * (x * z - y * w)
+    out[..., 1, 0] = 2.0 * (x * y - z * w)
+    out[..., 1, 1] = 1.0 - 2.0 * (x * x + z * z)
+    out[..., 1, 2] = 2.0 * (y * z + x * w)
+    out[..., 2, 0] = 2.0 * (x * z + y * w)
+    out[..., 2, 1] = 2.0 * (y * z - x * w)
+    out[..., 2, 2] = 1.0 - 2.0 * (x * x + y * y)
+    return out
+
+
+def _object_frames(obj_pos, obj_quat):
+    """Stacked object axes ``M`` (..., 3O, 3) and offsets ``B = A_o c_o`` (..., 3O, 1).
+
+    A point ``p`` in object ``o``'s own frame is ``A_o p - A_o c_o``: one
+    matrix product for every object at once. numpy's ``matmul`` gives the
+    same bits for one frame and for a stack of frames (a test checks it).
+    """
+    A = _object_axes(obj_quat)                                    # (..., O, 3, 3)
+    B = np.matmul(A, obj_pos[..., None])                          # (..., O, 3, 1)
+    lead = obj_pos.shape[:-2]
+    O = obj_pos.shape[-2]
+    return A.reshape(lead + (3 * O, 3)), B.reshape(lead + (3 * O, 1))
+
+
+def _hand_object(hand_pos, vel, M, B, half):
+    """Distance from each hand to each object's box, and how fast it shrinks.
+
+    Shapes: hand_pos, vel (..., H, 3); ``M``, ``B`` from :func:`_object_frames`;
+    half (O, 3). Returns dist, approach (..., O, H); approach > 0 means the
+    hand moves towards the box.
+    """
+    O = half.shape[0]
+    lead = hand_pos.shape[:-2]
+    H = hand_pos.shape[-2]
+    local = (np.matmul(M, np.swapaxes(hand_pos, -1, -2)) - B).reshape(lead + (O, 3, H))
+    vloc = np.matmul(M, np.swapaxes(vel, -1, -2)).reshape(lead + (O, 3, H))
+    h = half[:, :, None]
+    e = local - np.minimum(np.maximum(local, -h), h)             # box surface -> hand
+    e0, e1, e2 = e[..., 0, :], e[..., 1, :], e[..., 2, :]
+    dist = np.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+    dot = vloc[..., 0, :] * e0 + vloc[..., 1, :] * e1 + vloc[..., 2, :] * e2
+    inside = dist <= 0.0
+    approach = np.where(inside, 0.0, -dot / np.where(inside, 1.0, dist))
+    return dist, approach
+
+
+def _connectors_world(obj_pos, obj_quat, members, geo):
+    """World centres, forward and up axes of all connectors of ``members``: (n, C, 3) each."""
+    ps, fs, us = [], [], []
+    for o in members:
+        cp, cf, cu = geo.conn[o]
+        if len(cp) == 0:
+            continue
+        q = obj_quat[:, o, None, :]
+        ps.append(obj_pos[:, o, None, :] + quat_rotate(q, cp[None]))
+        fs.append(quat_rotate(q, cf[None]))
+        us.append(quat_rotate(q, cu[None]))
+    if not ps:
+        return None
+    return np.concatenate(ps, 1), np.concatenate(fs, 1), np.concatenate(us, 1)
+
+
+def _unit_dot(a, b):
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
+
+
+def _pair_kernel(obj_pos, obj_quat, ma, mb, ha, hb, geo, th, need_connect, need_collide):
+    """Two-hand geometry for frames whose held assemblies are ``ma`` and ``mb``.
+
+    Returns distance (n,), connect (n,) or None, collide (n,) or None.
+    """
+    n = obj_pos.shape[0]
+    ca = _connectors_world(obj_pos, obj_quat, ma, geo)
+    cb = _connectors_world(obj_pos, obj_quat, mb, geo)
+    connect = None
+    if ca is not None and cb is not None:
+        pa, fa, ua = ca[0][:, :, None, :], ca[1][:, :, None, :], ca[2][:, :, None, :]
+        pb, fb, ub = cb[0][:, None, :, :], cb[1][:, None, :, :], cb[2][:, None, :, :]
+        d = pa - pb
+        dd = np.sqrt(d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2])
+        distance = dd.reshape(n, -1).min(axis=1)
+        if need_connect:
+            # connector axes are unit vectors in the header, so the cosine
+            # distance of equation 2 is 1 - dot
+            cosd = (1.0 - _unit_dot(fa, fb)) + (1.0 - _unit_dot(ua, ub))
+            ok = (dd < th["epsilon_d"]) & (cosd < th["epsilon_cos"])
+            connect = ok.reshape(n, -1).any(axis=1)
+    else:
+        d = obj_pos[:, ha] - obj_pos[:, hb]
+        distance = np.sqrt(d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2])
+        if need_connect:
+            connect = np.zeros(n, bool)
+    collide = None
+    if need_collide:
+        collide = np.zeros(n, bool)
+        for a in ma:
+            for b in mb:
+                collide |= _boxes_overlap(obj_pos[:, a], obj_quat[:, a], geo.half[a],
+                                          obj_pos[:, b], obj_quat[:, b], geo.half[b],
+                                          th["contact_margin"])
+    return distance, connect, collide
+
+
+_EYE = np.eye(3)
+
+
+def _boxes_overlap(pa, qa, ha, pb, qb, hb, margin):
+    """Separating-axis test of two oriented boxes over n frames (n,) bool."""
+    n = pa.shape[0]
+    A = quat_rotate(qa[:, None, :], _EYE[None])        # (n, 3, 3) rows: axes of A
+    B = quat_rotate(qb[:, None, :], _EYE[None])
+    ha = ha + margin
+    hb = hb + margin
+    axes = [A, B]
+    for i in range(3):
+        axes.append(np.cross(A[:, i:i + 1, :], B))     # (n, 3, 3)
+    ax = np.concatenate(axes, 1)                       # (n, 15, 3)
+    norm = np.sqrt(_unit_dot(ax, ax))
+    valid = norm > 1e-9
+    d = (pb - pa)[:, None, :]
+    proj_d = np.abs(_unit_dot(ax, d))
+    pa_ = np.abs(_unit_dot(ax[:, :, None, :], A[:, None, :, :]))  # (n, 15, 3)
+    pb_ = np.abs(_unit_dot(ax[:, :, None, :], B[:, None, :, :]))
+    ra = pa_[..., 0] * ha[0] + pa_[..., 1] * ha[1] + pa_[..., 2] * ha[2]
+    rb = pb_[..., 0] * hb[0] + pb_[..., 1] * hb[1] + pb_[..., 2] * hb[2]
+    separated = valid & (proj_d > (ra + rb) * (1.0 + 1e-12))
+    return ~separated.any(axis=1) if n else np.zeros(0, bool)
+
+
+# --------------------------------------------------------------------------
+
+class _Geometry:
+    """Per-recording constants: box half extents and connectors by object."""
+
+    def __init__(self, header: Header):
+        O = len(header.objects)
+        self.half = np.zeros((O, 3))
+        self.conn = []
+        self.conn_index = {}
+        for i, o in enumerate(header.objects):
+            if o.size is not None:
+                self.half[i] = np.asarray(o.size, float) / 2.0
+            cs = o.connectors
+            self.conn.append((np.array([c.pos for c in cs], float).reshape(-1, 3),
+                              np.array([c.forward for c in cs], float).reshape(-1, 3),
+                              np.array([c.up for c in cs], float).reshape(-1, 3)))
+            for j, c in enumerate(cs):
+                self.conn_index[f"{o.id}.{c.id}"] = (i, j)
+
+
+class _Assemblies:
+    """Union-find of objects joined by snap events (sub-assemblies move as one)."""
+
+    def __init__(self, n: int):
+        self.parent = list(range(n))
+
+    def find(self, i: int) -> int:
+        p = self.parent
+        while p[i] != i:
+            p[i] = p[p[i]]
+            i = p[i]
+        return i
+
+    def join(self, a: int, b: int):
+        ra, rb = self.find(a), self.find(b)
+        if ra != rb:
+            self.parent[max(ra, rb)] = min(ra, rb)
+
+    def members(self, i: int) -> tuple[int, ...]:
+        r = self.find(i)
+        return tuple(j for j in range(len(self.parent)) if self.find(j) == r)
+
+    def reset(self):
+        self.parent = list(range(len(self.parent)))
+
+
+class AttributeEngine:
+    """State carried from frame to frame, shared by the batch and streaming forms.
+
+    Holds the hysteresis state of Moving, the object each hand acts on, the
+    held objects derived from grips (when a recording has no ``held``), the
+    sub-assemblies joined by snaps, and the snap events seen so far
+    (``snaps``: dicts with ``t``, ``frame`` and ``connectors``).
+    """
+
+    def __init__(self, header: Header, thresholds: dict):
+        self.header = header
+        self.th = dict(thresholds)
+        self.geo = _Geometry(header)
+        H = len(header.hands)
+        self.H = H
+        self.moving = [False] * H
+        self.acted = [-1] * H
+        self.derived_held = [-1] * H
+        self.prev_grip = [0] * H
+        self.asm = _Assemblies(len(header.objects))
+        self.snaps: list[dict] = []
+        self.frame_index = 0
+
+    def derive_held(self, grip, held_given, dist):
+        """ObjectInHand of one frame: given by the recording or derived from the grip."""
+        H, th = self.H, self.th
+        held = [-1] * H
+        for h in range(H):
+            g = grip[h]
+            if held_given is not None:
+                held[h] = held_given[h]
+                self.derived_held[h] = held_given[h] if g else -1
+            else:
+                if g and not self.prev_grip[h]:
+                    row = dist[h]
+                    o = int(np.argmin(row)) if len(row) else -1
+                    others = [self.derived_held[k] for k in range(H) if k != h]
+                    ok = o >= 0 and row[o] <= th["grasp_radius"] and o not in others
+                    self.derived_held[h] = o if ok else -1
+                elif not g:
+                    self.derived_held[h] = -1
+                held[h] = self.derived_held[h]
+            self.prev_grip[h] = g
+        return held
+
+    def apply_events(self, t, frame, events):
+        for ev in events:
+            kind = ev.get("type")
+            if kind == "snap":
+                cs = ev.get("connectors") or []
+                idx = [self.geo.conn_index.get(c) for c in cs]
+                if len(idx) == 2 and None not in idx:
+                    self.asm.join(idx[0][0], idx[1][0])
+                self.snaps.append({"t": float(t), "frame": int(frame), "connectors": list(cs)})
+            elif kind == "reset":
+                self.asm.reset()
+
+    def pair_key(self, held):
+        """(members A, members B, held A, held B) when both hands hold different assemblies."""
+        if self.H == 2 and held[0] >= 0 and held[1] >= 0:
+            a, b = self.asm.find(held[0]), self.asm.find(held[1])
+            if a != b:
+                return (self.asm.members(held[0]), self.asm.members(held[1]), held[0], held[1])
+        return None
+
+
+def _alloc(n, H):
+    return Attributes(
+        line=np.zeros(n, np.int64), t=np.zeros(n), moving=np.zeros((n, H), bool),
+        in_hand=np.full((n, H), -1, np.int32), acted_on=np.full((n, H), -1, np.int32),
+        closed=np.zeros((n, H), bool), speed=np.zeros((n, H)), angular=np.zeros((n, H)),
+        both_valid=np.zeros(n, bool), both_moving=np.zeros(n, bool), close=np.zeros(n, bool),
+        collide=np.zeros(n, bool), connect=np.zeros(n, bool), distance=np.full(n, np.nan))
+
+
+def _fill_pairs(engine, out, rows, keys, obj_pos, obj_quat, contacts, connectable):
+    """Two-hand attributes for the frames ``rows`` (indices into out and the pose arrays)."""
+    th, geo = engine.th, engine.geo
+    groups: dict = {}
+    for r, key in zip(rows, keys):
+        groups.setdefault(key, []).append(r)
+    for (ma, mb, ha, hb), idx in groups.items():
+        idx = np.asarray(idx)
+        need_connect = any(connectable[i] is None for i in idx)
+        need_collide = any(contacts[i] is None for i in idx)
+        distance, conn, coll = _pair_kernel(obj_pos[idx], obj_quat[idx], ma, mb, ha, hb, geo, th,
+                                            need_connect, need_collide)
+        out.both_valid[idx] = True
+        out.distance[idx] = distance
+        out.close[idx] = distance < th["alpha"]
+        sa, sb = set(ma), set(mb)
+        for k, i in enumerate(idx.tolist()):
+            cn = connectable[i]
+            if cn is None:
+                out.connect[i] = conn[k]
+            else:
+                out.connect[i] = any((p[0][0] in sa and p[1][0] in sb) or
+                                     (p[0][0] in sb and p[1][0] in sa) for p in cn)
+            ct = contacts[i]
+            if ct is None:
+                out.collide[i] = coll[k]
+            else:
+                out.collide[i] = any((a in sa and b in sb) or (a in sb and b in sa) for a, b in ct)
+
+
+# --------------------------------------------------------------------------
+# batch form
+
+class _HandTimeline:
+    """Hand poses of recent frames, for centred speed windows across chunks."""
+
+    def __init__(self, H):
+        self.t = np.zeros(0)
+        self.p = np.zeros((0, H, 3))
+        self.q = np.zeros((0, H, 4))
+
+    def extend(self, t, p, q):
+        self.t = np.concatenate([self.t, t])
+        self.p = np.concatenate([self.p, p])
+        self.q = np.concatenate([self.q, q])
+
+    def trim_before(self, t_min):
+        cut = int(np.searchsorted(self.t, t_min, "left"))
+        if cut > 0:
+            self.t, self.p, self.q = self.t[cut:], self.p[cut:], self.q[cut:]
+
+
+def compute_attributes(header: Header, chunks, thresholds: dict,
+                       engine: AttributeEngine | None = None):
+    """Attributes of every frame of ``chunks`` (an iterable of :class:`Chunk`).
+
+    Yields one :class:`Attributes` per input chunk, each once the following
+    frames have completed its speed windows. Pass ``engine`` to read the snap
+    events seen (``engine.snaps``) afterwards.
+    """
+    engine = engine or AttributeEngine(header, thresholds)
+    half_w = engine.th["speed_window"] / 2.0
+    tl = _HandTimeline(len(header.hands))
+    pending: deque[Chunk] = deque()
+    for chunk in chunks:
+        if len(chunk) == 0:
+            continue
+        tl.extend(chunk.t, chunk.hand_pos, chunk.hand_quat)
+        pending.append(chunk)
+        while pending and tl.t[-1] > pending[0].t[-1] + half_w:
+            c = pending.popleft()
+            yield _batch_chunk(engine, tl, c, half_w)
+            tl.trim_before((pending[0].t[0] if pending else c.t[-1]) - half_w)
+    while pending:
+        yield _batch_chunk(engine, tl, pending.popleft(), half_w)
+
+
+def _hysteresis(on, off, prev: bool):
+    """Vectorised two-threshold switch: True after an ``on``, False after an ``off``."""
+    n = len(on)
+    idx = np.arange(n)
+    init_on, init_off = (-1, -2) if prev else (-2, -1)
+    last_on = np.maximum(np.maximum.accumulate(np.where(on, idx, -3)), init_on)
+    last_off = np.maximum(np.maximum.accumulate(np.where(off, idx, -3)), init_off)
+    return last_on > last_off
+
+
+def _acted_on(dist, approach, held, th, prev: int):
+    """Vectorised ObjectActedOn of one hand over n frames (see the module docstring)."""
+    n, O = dist.shape
+    idx = np.arange(n)
+    obj = np.arange(O)
+    ok = (dist < th["acted_on_radius"]) & (approach > th["approach_speed"]) & (obj != held[:, None])
+    masked = np.where(ok, dist, np.inf)
+    cand = np.argmin(masked, axis=1) if O else np.zeros(n, int)
+    cand = np.where(ok.any(axis=1), cand, -1) if O else np.full(n, -1)
+    lc = np.maximum.accumulate(np.where(cand >= 0, idx, -1))
+    ff = np.where(lc >= 0, cand[np.maximum(lc, 0)], prev)
+    safe = np.maximum(ff, 0)
+    keep = ((ff >= 0) & (ff != held) & (dist[idx, safe] < th["acted_on_hold"])
+            & (approach[idx, safe] > -th["approach_speed"])) if O else np.zeros(n, bool)
+    brk = (cand < 0) & ~keep
+    lb = np.maximum(np.maximum.accumulate(np.where(brk, idx, -2)), -2)
+    return np.where(cand >= 0, cand, np.where((ff >= 0) & (lb < lc), ff, -1))
+
+
+def _batch_chunk(engine: AttributeEngine, tl: _HandTimeline, c: Chunk, half_w: float):
+    n, H, th = len(c), engine.H, engine.th
+    t = c.t
+    lo = np.searchsorted(tl.t, t - half_w, "left")
+    hi = np.searchsorted(tl.t, t + half_w, "right") - 1
+    speed, angular, vel = _window_speeds(tl.t[lo], tl.t[hi], tl.p[lo], tl.p[hi], tl.q[lo], tl.q[hi])
+    M, B = _object_frames(c.obj_pos, c.obj_quat)
+    dist, approach = _hand_object(c.hand_pos, vel, M, B, engine.geo.half)
+    dist, approach = np.swapaxes(dist, 1, 2), np.swapaxes(approach, 1, 2)   # (n, H, O)
+    out = _alloc(n, H)
+    out.line[:] = c.line
+    out.t[:] = t
+    out.speed[:] = speed
+    out.angular[:] = angular
+    out.closed[:] = c.grip.astype(bool)
+    # ObjectInHand: straight from the recording when every frame has it
+    if all(h is not None for h in c.held):
+        held = np.asarray(c.held, np.int32).reshape(n, H)
+        if n:
+            engine.derived_held = [int(v) if g else -1 for v, g in zip(held[-1], c.grip[-1])]
+            engine.prev_grip = [int(g) for g in c.grip[-1]]
+    else:
+        grip = c.grip.tolist()
+        held = np.array([engine.derive_held(grip[k], c.held[k], dist[k]) for k in range(n)],
+                        np.int32).reshape(n, H)
+    out.in_hand[:] = held
+    for h in range(H):
+        on = (speed[:, h] > th["speed_on"]) | (angular[:, h] > th["angular_on"])
+        off = (speed[:, h] <= th["speed_off"]) & (angular[:, h] <= th["angular_off"])
+        out.moving[:, h] = _hysteresis(on, off, engine.moving[h])
+        out.acted_on[:, h] = _acted_on(dist[:, h], approach[:, h], held[:, h], th,
+                                       engine.acted[h])
+    if n:
+        engine.moving = [bool(v) for v in out.moving[-1]]
+        engine.acted = [int(v) for v in out.acted_on[-1]]
+    out.both_moving[:] = out.moving.any(axis=1)
+    # two hands: sub-assemblies change only at snap events, so walk runs between them
+    keys, rows = [], []
+    event_frames = [k for k in range(n) if c.events[k]]
+    bounds = [0] + [k + 1 for k in event_frames] + [n]
+    held_l = held.tolist()
+    for s, e in zip(bounds[:-1], bounds[1:]):
+        if s > 0 and c.events[s - 1]:
+            engine.apply_events(t[s - 1], engine.frame_index + s - 1, c.events[s - 1])
+        if H == 2 and e > s:
+            both = (held[s:e, 0] >= 0) & (held[s:e, 1] >= 0)
+            for k in (np.flatnonzero(both) + s).tolist():
+                key = engine.pair_key(held_l[k])
+                if key is not None:
+                    keys.append(key)
+                    rows.append(k)
+    if rows:
+        _fill_pairs(engine, out, rows, keys, c.obj_pos, c.obj_quat, c.contacts, c.connectable)
+    engine.frame_index += n
+    return out
+
+
+# --------------------------------------------------------------------------
+# streaming form
+
+class StreamingAttributes:
+    """One frame in, the attributes of the frames that became complete out.
+
+    A frame's attributes are known once a frame more than ``speed_window / 2``
+    seconds later has arrived (or at :meth:`flush`), and are identical to
+    what :func:`compute_attributes` gives for the same recording. Each is a
+    one-frame :class:`~.records.Attributes`.
+    """
+
+    def __init__(self, header: Header, thresholds: dict):
+        self.engine = AttributeEngine(header, thresholds)
+        self.half_w = self.engine.th["speed_window"] / 2.0
+        self.hist: deque = deque()     # (t, hand_pos list, hand_quat list) of recent frames
+        self.pending: deque = deque()  # frames not yet emitted
+        self._pose_key = None
+        self._frames = None
+
+    def push(self, frame: FrameInput) -> list[Attributes]:
+        self.hist.append((frame.t, frame.hand_pos.tolist(), frame.hand_quat.tolist()))
+        self.pending.append(frame)
+        out = []
+        while self.pending and frame.t > self.pending[0].t + self.half_w:
+            out.append(self._emit(self.pending.popleft()))
+        return out
+
+    def flush(self) -> list[Attributes]:
+        out = []
+        while self.pending:
+            out.append(self._emit(self.pending.popleft()))
+        return out
+
+    def _speeds(self, t):
+        """Centred-window speeds of each hand, in the same arithmetic as the batch form."""
+        hist, hw = self.hist, self.half_w
+        t_lo = t - hw
+        while hist[0][0] < t_lo:
+            hist.popleft()
+        lo = hi = hist[0]
+        t_hi = t + hw
+        for item in hist:
+            if item[0] <= t_hi:
+                hi = item
+            else:
+                break
+        dt = hi[0] - lo[0]
+        inv = 1.0 / dt if dt > 0.0 else 0.0
+        speed, angular, vel = [], [], []
+        for (p0, p1, q0, q1) in zip(lo[1], hi[1], lo[2], hi[2]):
+            dx, dy, dz = p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]
+            vel.append((dx * inv, dy * inv, dz * inv))
+            speed.append(math.sqrt(dx * dx + dy * dy + dz * dz) * inv)
+            d = q0[0] * q1[0] + q0[1] * q1[1] + q0[2] * q1[2] + q0[3] * q1[3]
+            s = -1.0 if d < 0.0 else 1.0
+            cx, cy = q1[0] * s - q0[0], q1[1] * s - q0[1]
+            cz, cw = q1[2] * s - q0[2], q1[3] * s - q0[3]
+            angular.append(2.0 * math.sqrt(cx * cx + cy * cy + cz * cz + cw * cw) * inv)
+        return speed, angular, vel
+
+    def _emit(self, f: FrameInput) -> Attributes:
+        e, th, H = self.engine, self.engine.th, self.engine.H
+        speed, angular, vel = self._speeds(f.t)
+        key = (f.obj_pos, f.obj_quat)
+        if (self._pose_key is None or not (self._pose_key[0] is key[0] or np.array_equal(
+                self._pose_key[0], key[0])) or not (self._pose_key[1] is key[1] or
+                                                    np.array_equal(self._pose_key[1], key[1]))):
+            self._frames = _object_frames(f.obj_pos, f.obj_quat)
+            self._pose_key = key
+        M, B = self._frames
+        dist, approach = _hand_object(f.hand_pos, np.array(vel), M, B, e.geo.half)
+        dist, approach = dist.T, approach.T                      # (H, O)
+        held = e.derive_held(f.grip, f.held, dist)
+        dl, al = dist.tolist(), approach.tolist()
+        out = _alloc(1, H)
+        out.line[0] = f.line
+        out.t[0] = f.t
+        out.speed[0] = speed
+        out.angular[0] = angular
+        for h in range(H):
+            if e.moving[h]:
+                e.moving[h] = speed[h] > th["speed_off"] or angular[h] > th["angular_off"]
+            else:
+                e.moving[h] = speed[h] > th["speed_on"] or angular[h] > th["angular_on"]
+            row, apr = dl[h], al[h]
+            best, best_d = -1, math.inf
+            for o, d in enumerate(row):
+                if (d < th["acted_on_radius"] and d < best_d and apr[o] > th["approach_speed"]
+                        and o != held[h]):
+                    best, best_d = o, d
+            if best < 0:
+                cur = e.acted[h]
+                if (cur >= 0 and cur != held[h] and row[cur] < th["acted_on_hold"]
+                        and apr[cur] > -th["approach_speed"]):
+                    best = cur
+            e.acted[h] = best
+            out.in_hand[0, h] = held[h]
+            out.moving[0, h] = e.moving[h]
+            out.acted_on[0, h] = best
+            out.closed[0, h] = bool(f.grip[h])
+        out.both_moving[0] = any(e.moving)
+        pk = e.pair_key(held)
+        if pk is not None:
+            _fill_pairs(e, out, [0], [pk], f.obj_pos[None], f.obj_quat[None], [f.contacts],
+                        [f.connectable])
+        if f.events:
+            e.apply_events(f.t, e.frame_index, f.events)
+        e.frame_index += 1
+        return out

@@ -1,0 +1,297 @@
+"""Activity rules: attributes, thresholds and activities, read from YAML.
+
+The packaged folder ``rules/`` holds the paper's attributes (tables 1 and 3)
+and activities (tables 2 and 4). Users add activities, or override
+thresholds, by putting YAML files of their own in a folder and passing it
+(``vrdemo --rules DIR``); no code changes. Files are read with
+``yaml.safe_load`` only and validated on load: every problem is one
+:class:`RulesError` naming the file and the entry.
+
+>>> rules = load_rules()
+>>> [a.name for a in rules.activities_for("hand")][:3]
+['Idle', 'Reach', 'Take']
+>>> rules.canonical("Grasp")
+'Take'
+"""
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Iterable
+
+import yaml
+
+__all__ = ["RulesError", "AttributeDef", "ActivityDef", "Rules", "load_rules",
+           "parse_rules", "SCOPES", "FEATURES", "REQUIRED_THRESHOLDS", "packaged_rules_dir"]
+
+SCOPES = ("hand", "both")
+#: Attributes the tree sees, per scope, in this order (paper tables 2 and 4).
+FEATURES = {
+    "hand": ("Moving", "ObjectInHand", "ObjectActedOn", "HandState"),
+    "both": ("Moving", "ObjectDistance", "CollideFlag", "ConnectFlag"),
+}
+REQUIRED_THRESHOLDS = (
+    "speed_window", "speed_on", "speed_off", "angular_on", "angular_off",
+    "acted_on_radius", "approach_speed", "acted_on_hold", "grasp_radius",
+    "alpha", "epsilon_d", "epsilon_cos", "contact_margin",
+)
+
+
+class RulesError(ValueError):
+    """A rules file breaks the rules schema; the message names file and entry."""
+
+
+@dataclass(frozen=True)
+class AttributeDef:
+    name: str
+    scope: tuple[str, ...]
+    values: tuple[str, ...]
+    computed: str = ""
+    source: str = ""
+
+
+@dataclass(frozen=True)
+class ActivityDef:
+    """An activity: the attribute values that define it, in one scope.
+
+    ``when`` is a tuple of ``(attribute, value)`` pairs in feature order; an
+    attribute not named matches any value.
+    """
+    name: str
+    scope: str
+    when: tuple[tuple[str, str], ...]
+    aliases: tuple[str, ...] = ()
+    description: str = ""
+    source: str = ""
+
+    @property
+    def pattern(self) -> dict[str, str]:
+        return dict(self.when)
+
+    def matches(self, values: dict[str, str]) -> bool:
+        return all(values.get(a) == v for a, v in self.when)
+
+
+@dataclass(frozen=True)
+class Rules:
+    thresholds: dict
+    attributes: tuple[AttributeDef, ...]
+    activities: tuple[ActivityDef, ...]
+    sources: tuple[str, ...] = ()
+    extra: dict = field(default_factory=dict, compare=False)
+
+    def attribute(self, name: str) -> AttributeDef:
+        for a in self.attributes:
+            if a.name == name:
+                return a
+        raise KeyError(name)
+
+    def features(self, scope: str) -> tuple[AttributeDef, ...]:
+        return tuple(self.attribute(n) for n in FEATURES[scope])
+
+    def activities_for(self, scope: str) -> tuple[ActivityDef, ...]:
+        return tuple(a for a in self.activities if a.scope == scope)
+
+    def activity_names(self, scope: str | None = None) -> tuple[str, ...]:
+        seen: dict[str, None] = {}
+        for a in self.activities:
+            if scope is None or a.scope == scope:
+                seen.setdefault(a.name, None)
+        return tuple(seen)
+
+    def canonical(self, name: str) -> str:
+        """The activity name for ``name`` or one of its aliases."""
+        for a in self.activities:
+            if name == a.name or name in a.aliases:
+                return a.name
+        raise KeyError(name)
+
+    def aliases(self) -> dict[str, str]:
+        return {al: a.name for a in self.activities for al in a.aliases}
+
+    def space(self, scope: str) -> list[dict[str, str]]:
+        """Every combination of the scope's attribute values (the finite attribute space)."""
+        feats = self.features(scope)
+        return [dict(zip((f.name for f in feats), combo))
+                for combo in itertools.product(*(f.values for f in feats))]
+
+    def samples(self, scope: str) -> list[tuple[dict[str, str], str]]:
+        """Training samples (s, c(s)) of the paper's equation 3, one per point of each pattern."""
+        out = []
+        for combo in self.space(scope):
+            for act in self.activities_for(scope):
+                if act.matches(combo):
+                    out.append((combo, act.name))
+        return out
+
+
+def packaged_rules_dir() -> Path:
+    return Path(str(resources.files("vrdemo.rules")))
+
+
+def load_rules(extra_dirs: Iterable[str | Path] = (), *, packaged: bool = True) -> Rules:
+    """Read the packaged rules, then every ``*.yaml`` of each folder in ``extra_dirs``."""
+    docs = []
+    dirs = ([packaged_rules_dir()] if packaged else []) + [Path(d) for d in extra_dirs]
+    for d in dirs:
+        if not d.is_dir():
+            raise RulesError(f"{d}: not a folder of rules")
+        for path in sorted(d.glob("*.yaml")) + sorted(d.glob("*.yml")):
+            docs.append((str(path), _read_yaml(path)))
+    return parse_rules(docs)
+
+
+def _read_yaml(path: Path):
+    try:
+        with open(path, encoding="utf-8") as f:
+            return yaml.safe_load(f)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        where = f": line {mark.line + 1}" if mark is not None else ""
+        problem = getattr(e, "problem", None) or str(e).splitlines()[0]
+        raise RulesError(f"{path}{where}: not valid YAML ({problem})") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise RulesError(f"{path}: cannot read ({e})") from None
+
+
+def _value_str(v) -> str:
+    if isinstance(v, bool):
+        return "True" if v else "False"
+    if v is None:
+        return "Null"
+    return str(v)
+
+
+def parse_rules(docs: list[tuple[str, object]]) -> Rules:
+    """Validate and merge rules documents ``(source name, parsed YAML)``.
+
+    Later documents may override thresholds and add attributes and activities.
+    """
+    thresholds: dict[str, float] = {}
+    attributes: dict[str, AttributeDef] = {}
+    raw_acts: list[tuple[str, int, dict]] = []
+    extra: dict = {}
+    for src, doc in docs:
+        if doc is None:
+            continue
+        if not isinstance(doc, dict):
+            raise RulesError(f"{src}: a rules file must be a mapping with keys like "
+                             "'thresholds', 'attributes', 'activities'")
+        known = {"version", "thresholds", "attributes", "activities", "plans", "learnt"}
+        for key in doc:
+            if key not in known:
+                raise RulesError(f"{src}: unknown section {key!r} (expected one of "
+                                 f"{', '.join(sorted(known))})")
+        if doc.get("version", 1) != 1:
+            raise RulesError(f"{src}: version {doc.get('version')!r} is not supported (expected 1)")
+        for k, v in (doc.get("thresholds") or {}).items():
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or v != v or v < 0:
+                raise RulesError(f"{src}: thresholds.{k}: must be a non-negative number, got {v!r}")
+            thresholds[str(k)] = float(v)
+        for i, a in enumerate(doc.get("attributes") or []):
+            where = f"{src}: attributes[{i}]"
+            if not isinstance(a, dict) or "name" not in a:
+                raise RulesError(f"{where}: an attribute needs a name")
+            where = f"{src}: attribute {a['name']!r}"
+            values = a.get("values")
+            if not isinstance(values, list) or len(values) < 2:
+                raise RulesError(f"{where}: values must be a list of at least two")
+            scope = a.get("scope", ["hand"])
+            scope = [scope] if isinstance(scope, str) else scope
+            for s in scope:
+                if s not in SCOPES:
+                    raise RulesError(f"{where}: unknown scope {s!r} (expected hand or both)")
+            vals = tuple(_value_str(v) for v in values)
+            if len(set(vals)) != len(vals):
+                raise RulesError(f"{where}: repeated value")
+            attributes[a["name"]] = AttributeDef(a["name"], tuple(scope), vals,
+                                                 str(a.get("computed", "")).strip(), src)
+        for i, act in enumerate(doc.get("activities") or []):
+            raw_acts.append((src, i, act))
+        for key in ("plans", "learnt"):
+            if doc.get(key) is not None:
+                extra.setdefault(key, []).append((src, doc[key]))
+    missing = [t for t in REQUIRED_THRESHOLDS if t not in thresholds]
+    if missing:
+        src = docs[0][0] if docs else "rules"
+        raise RulesError(f"{src}: thresholds: missing {', '.join(missing)}")
+    for scope, names in FEATURES.items():
+        for n in names:
+            if n not in attributes:
+                raise RulesError(f"rules: attribute {n!r} is not defined (needed for {scope} activities)")
+            if scope not in attributes[n].scope:
+                raise RulesError(f"{attributes[n].source}: attribute {n!r}: scope must include {scope!r}")
+    activities: list[ActivityDef] = []
+    seen_names: dict[tuple[str, str], str] = {}
+    seen_patterns: dict[tuple[str, tuple], str] = {}
+    all_names: dict[str, str] = {}
+    for src, i, act in raw_acts:
+        where = f"{src}: activities[{i}]"
+        if not isinstance(act, dict) or not isinstance(act.get("name"), str) or not act["name"]:
+            raise RulesError(f"{where}: an activity needs a name")
+        name = act["name"]
+        where = f"{src}: activity {name!r}"
+        for key in act:
+            if key not in ("name", "scope", "when", "aliases", "description"):
+                raise RulesError(f"{where}: unknown key {key!r}")
+        scope = act.get("scope", "hand")
+        if scope not in SCOPES:
+            raise RulesError(f"{where}: unknown scope {scope!r} (expected hand or both)")
+        when = act.get("when")
+        if not isinstance(when, dict) or not when:
+            raise RulesError(f"{where}: 'when' must map attributes to values")
+        pairs = []
+        for attr, val in when.items():
+            if attr not in FEATURES[scope]:
+                if attr in attributes:
+                    raise RulesError(f"{where}: attribute {attr!r} is not one of the {scope} "
+                                     f"attributes ({', '.join(FEATURES[scope])})")
+                raise RulesError(f"{where}: unknown attribute {attr!r}")
+            v = _value_str(val)
+            if v not in attributes[attr].values:
+                raise RulesError(f"{where}: {attr} has no value {v!r} "
+                                 f"(expected one of {', '.join(attributes[attr].values)})")
+            pairs.append((attr, v))
+        pairs.sort(key=lambda p: FEATURES[scope].index(p[0]))
+        key = (scope, name)
+        if key in seen_names:
+            raise RulesError(f"{where}: defined twice in scope {scope!r} (also in {seen_names[key]})")
+        seen_names[key] = src
+        pkey = (scope, tuple(pairs))
+        if pkey in seen_patterns:
+            raise RulesError(f"{where}: same pattern as activity {seen_patterns[pkey]!r}")
+        seen_patterns[pkey] = name
+        aliases = act.get("aliases") or []
+        if isinstance(aliases, str):
+            aliases = [aliases]
+        for al in aliases:
+            if not isinstance(al, str) or not al:
+                raise RulesError(f"{where}: aliases must be names")
+            owner = all_names.get(al)
+            if owner is not None and owner != name:
+                raise RulesError(f"{where}: alias {al!r} is already the name of {owner!r}")
+            all_names[al] = name
+        if all_names.get(name, name) != name:
+            raise RulesError(f"{where}: name is already an alias of {all_names[name]!r}")
+        all_names[name] = name
+        activities.append(ActivityDef(name, scope, tuple(pairs), tuple(aliases),
+                                      str(act.get("description", "")).strip(), src))
+    # Overlapping patterns (one a specialisation of another) would make the
+    # rule samples contradict each other: refuse them too.
+    for scope in SCOPES:
+        acts = [a for a in activities if a.scope == scope]
+        feats = [attributes[n] for n in FEATURES[scope]]
+        for combo in itertools.product(*(f.values for f in feats)):
+            point = dict(zip(FEATURES[scope], combo))
+            hits = [a for a in acts if a.matches(point)]
+            if len(hits) > 1:
+                raise RulesError(f"{hits[1].source}: activity {hits[1].name!r}: pattern overlaps "
+                                 f"{hits[0].name!r} at {_fmt(point)}")
+    return Rules(thresholds, tuple(attributes.values()), tuple(activities),
+                 tuple(s for s, _ in docs), extra)
+
+
+def _fmt(point: dict) -> str:
+    return ", ".join(f"{k}={v}" for k, v in point.items())
