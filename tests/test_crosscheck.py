@@ -103,3 +103,30 @@ def test_tolerate_and_json(wrong):
     wrong.tolerate = 1
     assert wrong.ok and wrong.to_dict()["ok"] is True
     wrong.tolerate = 0
+
+
+class BadExport:
+    """A correct tree whose exported paths name the wrong leaf for Reach (a broken SWRL export)."""
+
+    def __init__(self, tree):
+        self.tree = tree
+
+    def compile(self):
+        return self.tree.compile()
+
+    def paths(self):
+        return [c45.Path(p.conditions, "Release" if p.label == "Reach" else p.label, p.n, p.errors)
+                for p in self.tree.paths()]
+
+
+def test_broken_swrl_export_is_caught():
+    res = run_crosscheck({"hand": BadExport(train("hand"))}, RULES)
+    bad = res.disagreements
+    assert bad and all(c.scope == "hand" for c in bad)
+    assert REACH in [c.values for c in bad]
+    at_reach = next(c for c in bad if c.values == REACH)
+    assert at_reach.tree == "Reach" and at_reach.swrl == ("Release",)
+    assert any(p.startswith("tree~swrl") for p in at_reach.problems)
+    # no tree for two hands: only its definitions are checked
+    assert res.agreement[("both", "definitions~rules")] == (16, 16)
+    assert ("both", "tree~swrl") not in res.agreement

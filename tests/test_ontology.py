@@ -233,3 +233,28 @@ def test_hermit_classifies_hand_made_frames():
     assert owl.types_of(hand[0], ["OneHandActivity", "Activity"]) == ("Activity", "OneHandActivity")
     assert world[str(SOMA.Reaching)] in hand[0].INDIRECT_is_a
     assert t.seconds < 30
+
+
+def test_tree_rules_ontology_round_trip(tmp_path, monkeypatch):
+    """A trained tree's SWRL rules load into owlready2 and save as RDF/XML."""
+    owl_mod = pytest.importorskip("vrdemo.reasoner.owl")
+    c45 = pytest.importorskip("vrdemo.reasoner.c45")
+    from vrdemo.reasoner.rules import FEATURES
+    rules = load_rules()
+    atts = [c45.Attribute(a.name, "nominal", a.values) for a in rules.features("hand")]
+    rows, y = [], []
+    for combo, label in rules.samples("hand"):
+        rows += [[combo[f] for f in FEATURES["hand"]]] * 10
+        y += [label] * 10
+    tree = c45.C45().fit(rows, y, atts)
+    texts = gen.tree_to_swrl(tree, "hand", rules)
+    assert len(texts) == len(tree.paths()) == 5
+    world = owl_mod.new_world()
+    owl_mod.load_core(world)
+    onto = owl_mod.add_rules(world, texts)
+    out = owl_mod.save_rdfxml(onto, tmp_path / "tree.owl")
+    g = Graph().parse(str(out), format="xml")
+    assert len(list(g.subjects(RDF.type, URIRef("http://www.w3.org/2003/11/swrl#Imp")))) == 5
+    assert not list(g.triples((None, OWL.imports, None)))
+    with pytest.raises(owl_mod.ReasonerError, match="Cannot find entity"):
+        owl_mod.add_rules(world, ["HandFrame(?f) -> Nope(?f)"], iri="urn:test:bad")
