@@ -1,0 +1,32 @@
+"""One call from (scene, person, seed) to a recording file."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from .demonstrator import demonstrate, get_person
+from .scene import Scene, load_scene
+from .recorder import header_for, write_recording
+from .thresholds import load_thresholds
+
+__all__ = ["record", "frames_for"]
+
+
+def frames_for(scene: Scene, person, seed: int, *, physics: bool = False, thresholds=None):
+    demo = demonstrate(scene, person, seed, thresholds=thresholds or load_thresholds())
+    if physics:
+        from .world import play_physics
+        return demo, play_physics(demo)
+    from .kinematic import play_kinematic
+    return demo, play_kinematic(demo)
+
+
+def record(scene, person, seed: int, out, physics: bool = True, *, axes: str = "z-up",
+           omit=(), precision: int = 6) -> Path:
+    """Simulate a person demonstrating ``scene`` and write the recording to ``out``."""
+    sc = scene if isinstance(scene, Scene) else load_scene(scene)
+    p = get_person(person)
+    demo, frames = frames_for(sc, p, seed, physics=physics)
+    world = "pybullet" if physics else "kinematic"
+    src = f"vrdemo.sim ({world} world); scene {sc.name}; person {p.id}; seed {int(seed)}"
+    return write_recording(out, header_for(sc, rate_hz=90.0, hands=demo.hands, source=src), frames,
+                           precision=precision, omit=omit, axes=axes)
