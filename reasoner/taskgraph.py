@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 from collections import defaultdict
 from typing import Iterable, Sequence
 
@@ -34,7 +35,7 @@ from .namespace import DATA, VR
 from .records import Header, Segment
 
 __all__ = ["IDLE_ACTIVITIES", "build_task_graph", "merge_task_graphs", "task_graph_to_rdf",
-           "task_graph_to_dot", "write_task_graph", "transitive_reduction", "TaskGraphError"]
+           "task_graph_to_dot", "write_task_graph", "rdf_to_turtle", "transitive_reduction", "TaskGraphError"]
 
 #: Activities that are not steps.
 IDLE_ACTIVITIES = frozenset({"Idle", "TwoHandIdle"})
@@ -409,6 +410,39 @@ def task_graph_to_rdf(G: nx.DiGraph, rec_id: str | None = None):
     return g
 
 
+def rdf_to_turtle(g) -> str:
+    """Turtle text of an rdflib Graph without blank nodes, one block per subject.
+
+    rdflib's Turtle serializer takes seconds for a few ten thousand triples;
+    this grouping writer is linear. ``vr:`` terms are prefixed names, other
+    IRIs are written in full.
+    """
+    from rdflib import Literal, URIRef
+    from rdflib.namespace import RDF
+
+    base = str(VR._NS)
+
+    def term(t):
+        if isinstance(t, URIRef):
+            s = str(t)
+            if s.startswith(base) and re.fullmatch(r"[A-Za-z_][\w-]*", s[len(base):]):
+                return "vr:" + s[len(base):]
+            return f"<{s}>"
+        if isinstance(t, Literal):
+            return t.n3()
+        return t.n3()
+
+    by_subject = defaultdict(list)
+    for s, p, o in g:
+        by_subject[s].append((p, o))
+    out = [f"@prefix vr: <{base}> .", f"@prefix data: <{DATA}> .", ""]
+    for s in sorted(by_subject):
+        pos = sorted(by_subject[s], key=lambda po: (po[0] != RDF.type, po[0], po[1]))
+        body = " ;\n    ".join(("a" if p == RDF.type else term(p)) + " " + term(o) for p, o in pos)
+        out.append(f"{term(s)} {body} .")
+    return "\n".join(out) + "\n"
+
+
 def _label(d) -> str:
     objs = ", ".join(d.get("objects", []))
     lab = f"{d['index']}: {d['activity']}"
@@ -522,8 +556,11 @@ def write_task_graph(G: nx.DiGraph, path) -> None:
     """
     path = os.fspath(path)
     ext = os.path.splitext(path)[1].lower()
-    if ext in (".ttl", ".nt"):
-        task_graph_to_rdf(G).serialize(path, format="turtle" if ext == ".ttl" else "nt", encoding="utf-8")
+    if ext == ".ttl":
+        with open(path, "w", encoding="utf-8") as f:
+            f.write(rdf_to_turtle(task_graph_to_rdf(G)))
+    elif ext == ".nt":
+        task_graph_to_rdf(G).serialize(path, format="nt", encoding="utf-8")
     elif ext == ".graphml":
         nx.write_graphml(_graphml_ready(G), path)
     elif ext == ".dot":
