@@ -7,7 +7,7 @@ thresholds:
   # Moving (table 1: hand speed above c). Speeds are measured over a sliding
   # window in time (not frames, so uneven frame times do not matter) and the
   # state switches with hysteresis, so tracking jitter does not flicker it.
-  speed_window: 0.10      # s, window over which linear and angular speed are measured
+  speed_window: 0.20      # s, centred window over which linear and angular speed are measured
   speed_on: 0.08          # c, m/s: a still hand starts Moving above this
   speed_off: 0.04         # m/s: a moving hand stops below this (and below angular_off)
   angular_on: 0.60        # rad/s: a hand turning in place (revolving a part) is Moving

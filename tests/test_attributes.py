@@ -1,0 +1,155 @@
+import numpy as np
+import pytest
+
+from builders import chunk_from_arrays, header_record, split_chunk, yaw_quat
+from vrdemo.reasoner.attributes import FrameInput, StreamingAttributes, compute_attributes
+from vrdemo.reasoner.rules import load_rules
+
+TH = load_rules().thresholds
+RNG = np.random.default_rng(3)
+
+
+def times(n, rate=90.0, rng=RNG):
+    return np.cumsum(rng.uniform(0.6, 1.4, n) / rate)
+
+
+def scene(n, hand_pos, hand_quat=None, grip=None, obj_pos=None, obj_quat=None, **kw):
+    hq = hand_quat if hand_quat is not None else np.tile([0, 0, 0, 1.0], (n, 2, 1))
+    g = grip if grip is not None else np.zeros((n, 2), int)
+    op = obj_pos if obj_pos is not None else np.tile([[0.5, 0.0, 0.8], [0.5, 0.4, 0.8]], (n, 1, 1))
+    oq = obj_quat if obj_quat is not None else np.tile([0, 0, 0, 1.0], (n, 2, 1))
+    return chunk_from_arrays(times(n), hand_pos, hq, g, op, oq, **kw)
+
+
+def batch(c, size=4096, header=None):
+    parts = list(compute_attributes(header or header_record(), split_chunk(c, size), TH))
+    keys = ["moving", "in_hand", "acted_on", "closed", "speed", "angular", "both_valid",
+            "both_moving", "close", "collide", "connect", "distance", "t", "line"]
+    return {k: np.concatenate([getattr(p, k) for p in parts]) for k in keys}
+
+
+def streaming(c, header=None):
+    s = StreamingAttributes(header or header_record(), TH)
+    out = []
+    for i in range(len(c)):
+        out += s.push(FrameInput(c.t[i], c.hand_pos[i], c.hand_quat[i], tuple(c.grip[i].tolist()),
+                                 c.obj_pos[i], c.obj_quat[i], c.held[i], c.contacts[i],
+                                 c.connectable[i], tuple(c.events[i]), int(c.line[i])))
+    out += s.flush()
+    keys = ["moving", "in_hand", "acted_on", "closed", "speed", "angular", "both_valid",
+            "both_moving", "close", "collide", "connect", "distance", "t", "line"]
+    return {k: np.concatenate([getattr(p, k) for p in out]) for k in keys}
+
+
+def min_jerk(p0, p1, n):
+    s = np.linspace(0, 1, n)
+    f = 10 * s**3 - 15 * s**4 + 6 * s**5
+    return p0 + (p1 - p0) * f[:, None]
+
+
+def test_still_hand_with_jitter_never_moves():
+    n = 400
+    hp = np.tile([[0.0, 0.0, 1.0], [0.3, 0.0, 1.0]], (n, 1, 1)) + RNG.normal(0, 0.0015, (n, 2, 3))
+    a = batch(scene(n, hp))
+    assert not a["moving"].any()
+    assert (a["acted_on"] == -1).all()
+
+
+def test_a_hand_turning_in_place_is_moving():
+    n = 300
+    hp = np.tile([[0.0, 0.0, 1.0], [0.3, 0.0, 1.0]], (n, 1, 1))
+    c = scene(n, hp)
+    hq = np.tile([0, 0, 0, 1.0], (n, 2, 1))
+    hq[:, 0] = [yaw_quat(1.5 * t) for t in c.t]          # 1.5 rad/s, no translation
+    c.hand_quat[:] = hq
+    a = batch(c)
+    assert a["moving"][20:-20, 0].all()
+    assert not a["moving"][:, 1].any()
+    assert np.allclose(a["angular"][20:-20, 0], 1.5, rtol=0.02)
+
+
+def test_reach_acts_on_the_target_and_grip_derives_held():
+    n = 120
+    hp = np.zeros((n, 2, 3))
+    hp[:, 1] = [0.3, -0.3, 1.0]
+    top = np.array([0.5, 0.0, 0.965])          # 1.5 cm above the upright rod's top end
+    hp[:90, 0] = min_jerk(top + [0, 0, 0.3], top, 90)
+    hp[90:, 0] = top
+    grip = np.zeros((n, 2), int)
+    grip[100:, 0] = 1
+    a = batch(scene(n, hp, grip=grip))
+    # during the reach the hand moves and acts on the rod (object 0), not the node
+    mid = slice(15, 80)
+    assert a["moving"][mid, 0].all()
+    assert (a["acted_on"][mid, 0] == 0).all()
+    # before the grip closes nothing is held; afterwards the rod is, and is no longer acted on
+    assert (a["in_hand"][:100, 0] == -1).all()
+    assert (a["in_hand"][100:, 0] == 0).all()
+    assert (a["acted_on"][101:, 0] == -1).all()
+    assert a["closed"][100:, 0].all() and not a["closed"][:100, 0].any()
+
+
+def test_grip_closing_far_from_everything_holds_nothing():
+    n = 60
+    hp = np.tile([[0.0, 0.0, 1.5], [0.3, 0.0, 1.5]], (n, 1, 1))
+    grip = np.ones((n, 2), int)
+    a = batch(scene(n, hp, grip=grip))
+    assert (a["in_hand"] == -1).all()
+
+
+def two_hand_scene(n, aligned=True):
+    """Left holds the node, right brings the rod's end a into the node's socket c0."""
+    node = np.array([0.4, 0.0, 1.0])
+    socket = node + [0, 0, 0.025]
+    # rod_1.a (forward +z) must align with node_1.c0 (forward -z in the node frame):
+    # flip the node upside down (180 deg about x) so c0 points up into it... keep simple:
+    node_q = np.array([0, 1.0, 0, 0]) if aligned else np.array([0, 0, 0, 1.0])
+    socket = node + [0, 0, -0.025]
+    rod_end_start = socket + [0, 0, -0.20]
+    ends = min_jerk(rod_end_start, socket, n)
+    rod_centre = ends - [0, 0, 0.15]
+    op = np.zeros((n, 2, 3))
+    op[:, 0] = rod_centre
+    op[:, 1] = node
+    oq = np.tile([0, 0, 0, 1.0], (n, 2, 1))
+    oq[:, 1] = node_q
+    hp = np.zeros((n, 2, 3))
+    hp[:, 0] = node + [0.0, 0.03, 0.0]
+    hp[:, 1] = rod_centre + [0.0, 0.0, 0.0]
+    grip = np.ones((n, 2), int)
+    held = [(1, 0)] * n
+    return scene(n, hp, grip=grip, obj_pos=op, obj_quat=oq, held=held)
+
+
+def test_two_hands_distance_collide_connect():
+    a = batch(two_hand_scene(150, aligned=True))
+    assert a["both_valid"].all()
+    assert not a["close"][0] and a["close"][-1]
+    assert a["connect"][-1] and not a["connect"][0]
+    assert a["collide"][-1] and not a["collide"][0]
+    assert a["distance"][-1] < 0.005
+    b = batch(two_hand_scene(150, aligned=False))
+    assert not b["connect"].any()          # aligned in position but not in orientation
+
+
+def test_snap_joins_parts_and_ends_two_hand_attributes():
+    c = two_hand_scene(100)
+    c.events[60] = [{"type": "snap", "connectors": ["rod_1.a", "node_1.c0"]}]
+    a = batch(c)
+    assert a["both_valid"][:61].all() and not a["both_valid"][61:].any()
+
+
+@pytest.mark.parametrize("size", [1, 7, 4096])
+def test_batch_and_streaming_are_identical(size):
+    n = 500
+    hp = np.cumsum(RNG.normal(0, 0.004, (n, 2, 3)), 0) + [[0.45, 0.0, 0.9], [0.45, 0.3, 0.9]]
+    hq = np.tile([0, 0, 0, 1.0], (n, 2, 1)) + RNG.normal(0, 0.02, (n, 2, 4))
+    hq /= np.linalg.norm(hq, axis=-1, keepdims=True)
+    grip = np.repeat((RNG.uniform(size=(n // 50 + 1, 2)) < 0.6).astype(int), 50, axis=0)[:n]
+    c1 = scene(n, hp, hand_quat=hq, grip=grip)
+    c2 = two_hand_scene(n)
+    c2.events[300] = [{"type": "snap", "connectors": ["rod_1.a", "node_1.c0"]}]
+    for c in (c1, c2):
+        a, s = batch(c, size), streaming(c)
+        for k in a:
+            assert np.array_equal(a[k], s[k], equal_nan=True), k
