@@ -1,0 +1,97 @@
+import json
+
+import numpy as np
+import pytest
+
+from vrdemo.reasoner.model import (ModelError, SampleSet, frame_codes, load_model, save_model,
+                                   train_model)
+from vrdemo.reasoner.records import Attributes
+from vrdemo.reasoner.rules import load_rules
+
+RULES = load_rules()
+
+
+def attrs(moving, in_hand, acted, closed, both=None):
+    n = len(moving)
+    z = np.zeros(n, bool)
+    b = both or {}
+    return Attributes(np.arange(n), np.arange(n) / 90, np.array(moving, bool).reshape(n, 1),
+                      np.array(in_hand, np.int32).reshape(n, 1), np.array(acted, np.int32).reshape(n, 1),
+                      np.array(closed, bool).reshape(n, 1), np.zeros((n, 1)), np.zeros((n, 1)),
+                      np.array(b.get("valid", z)), np.array(b.get("moving", z)), np.array(b.get("close", z)),
+                      np.array(b.get("collide", z)), np.array(b.get("connect", z)), np.full(n, np.nan))
+
+
+def test_rules_alone_give_the_papers_tables():
+    m = train_model(RULES)
+    for scope in ("hand", "both"):
+        for values, act in RULES.samples(scope):
+            assert m.classify(scope, values) == act
+    text = m.to_text()
+    assert "Step 1" in text and "Step 2" in text and "Number of Leaves" in text
+
+
+def test_frame_codes_and_labels():
+    a = attrs([1, 0, 1, 0], [-1, 3, -1, -1], [2, -1, -1, -1], [0, 1, 0, 0])
+    m = train_model(RULES)
+    hand, both = frame_codes(a)
+    assert hand[:, 0].tolist() == [0b1010, 0b0101, 0b1000, 0b0000]
+    assert (both == -1).all()
+    hc, bc = m.label_codes(a)
+    assert [m.classes[c] for c in hc[:, 0]] == ["Reach", "Take", "Release", "Idle"]
+    assert (bc == -1).all()
+
+
+def test_recording_samples_outweigh_rules_where_they_disagree():
+    # recordings say that standing still next to the object you reached is still Reach
+    a = attrs([0] * 50, [-1] * 50, [1] * 50, [0] * 50)
+    ss = SampleSet()
+    ss.add_frames(a, [{"left": "Reach"}] * 50, ("left",), RULES.canonical)
+    m = train_model(RULES, ss)
+    assert m.classify("hand", {"Moving": "NotMove", "ObjectInHand": "Null",
+                               "ObjectActedOn": "Something", "HandState": "Open"}) == "Reach"
+    # and the rule patterns are still there
+    assert m.classify("hand", {"Moving": "NotMove", "ObjectInHand": "Null",
+                               "ObjectActedOn": "Null", "HandState": "Open"}) == "Idle"
+
+
+def test_aliases_in_truth_are_canonical():
+    a = attrs([0] * 10, [1] * 10, [-1] * 10, [1] * 10)
+    ss = SampleSet()
+    ss.add_frames(a, [{"left": "Grasp"}] * 10, ("left",), RULES.canonical)
+    assert ss.counts["hand"][(0b0101, "Take")] == 10
+
+
+@pytest.mark.parametrize("algorithm", ["c45", "cart"])
+def test_save_and_load_round_trip(tmp_path, algorithm):
+    m = train_model(RULES, algorithm=algorithm)
+    p = tmp_path / "m.json"
+    save_model(m, p)
+    m2 = load_model(p, RULES)
+    assert m2.tables == m.tables and m2.algorithm == algorithm
+    assert list(tmp_path.iterdir()) == [p]
+
+
+def test_packaged_default_model_loads_and_covers_the_rules():
+    m = load_model(None, RULES)
+    assert m.algorithm == "c45"
+    for values, act in RULES.samples("hand"):
+        assert m.classify("hand", values) == act, values
+
+
+def test_bad_model_files(tmp_path):
+    p = tmp_path / "x.json"
+    p.write_text("{not json")
+    with pytest.raises(ModelError, match="x.json"):
+        load_model(p, RULES)
+    p.write_text(json.dumps({"format": "something else"}))
+    with pytest.raises(ModelError, match="not a vrdemo activity model"):
+        load_model(p, RULES)
+    with pytest.raises(ModelError, match="no such model"):
+        load_model(tmp_path / "missing.json", RULES)
+
+
+def test_dot_export_has_both_steps():
+    dot = train_model(RULES).to_dot()
+    assert dot.startswith("digraph") and "cluster_hand" in dot and "cluster_both" in dot
+    assert dot.count("{") == dot.count("}")
