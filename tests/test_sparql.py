@@ -1,0 +1,149 @@
+"""SPARQL: shipped queries on a small task graph, a 3,000-step chain, refusals, errors."""
+import csv
+import io
+import json
+import time
+
+import pytest
+
+from vrdemo.reasoner.records import Segment
+from vrdemo.reasoner.sparql import QueryError, check_query, run_query, shipped_queries, shipped_query
+from vrdemo.reasoner.taskgraph import build_task_graph, task_graph_to_rdf, write_task_graph
+
+from test_taskgraph import load_demo
+
+D = "https://w3id.org/vrdemo/data/"
+
+
+@pytest.fixture(scope="module")
+def graph():
+    segs, snaps, header = load_demo()
+    return task_graph_to_rdf(build_task_graph(segs, snaps, header))
+
+
+@pytest.fixture(scope="module")
+def ttl(graph, tmp_path_factory):
+    p = tmp_path_factory.mktemp("rdf") / "demo.ttl"
+    p.write_text(graph.serialize(format="turtle"))
+    return p
+
+
+def rows(source, query, **kw):
+    return list(csv.reader(io.StringIO(run_query(source, query, fmt="csv", **kw))))[1:]
+
+
+def step(i):
+    return D + f"demo/step/{i}"
+
+
+def test_every_query_is_shipped():
+    assert shipped_queries() == ["connectors_joined", "objects_in_order_taken", "steps_before_pin_in_hole",
+                                 "steps_depending_on", "time_per_activity"]
+
+
+def test_objects_in_order_taken(graph):
+    assert rows(graph, shipped_query("objects_in_order_taken")) == [["node_1", "0.6", "left"],
+                                                                     ["rod_1", "0.8", "right"]]
+
+
+def test_steps_before_pin_in_hole(ttl):
+    got = rows(ttl, shipped_query("steps_before_pin_in_hole"))
+    assert [r[0] for r in got] == [step(7)] * 7
+    assert [r[1] for r in got] == [step(i) for i in range(7)]
+    assert [r[2] for r in got] == ["Reach", "Reach", "Take", "Take", "PutSomethingSomewhere",
+                                   "PutSomethingSomewhere", "Approach"]
+
+
+def test_connectors_joined(graph):
+    assert rows(graph, shipped_query("connectors_joined")) == [[step(7), "node_1.c0", "rod_1.a", "2.9"]]
+
+
+def test_time_per_activity(graph):
+    got = {r[0]: (int(r[1]), round(float(r[2]), 6)) for r in rows(graph, shipped_query("time_per_activity"))}
+    assert got == {"PutSomethingSomewhere": (3, 2.2), "Reach": (2, 1.0), "Take": (2, 0.8),
+                   "Approach": (1, 0.4), "PinInHole": (1, 0.4), "Release": (1, 0.4)}
+
+
+def test_steps_depending_on_unbound_and_bound(graph):
+    q = shipped_query("steps_depending_on")
+    everything = rows(graph, q)
+    assert len(everything) == 35
+    bound = rows(graph, q, bindings={"step": "data:demo/step/6"})
+    assert [r[1] for r in bound] == [step(i) for i in range(6)]
+    assert rows(graph, q, bindings={"step": f"<{step(2)}>"}) == [[step(2), step(1), "Reach"]]
+    assert bound == [r for r in everything if r[0] == step(6)]
+
+
+def test_table_output_aligned_and_shortened(graph):
+    out = run_query(graph, shipped_query("connectors_joined"))
+    lines = out.splitlines()
+    assert lines[0].split() == ["step", "first", "second", "time"]
+    assert lines[2].split() == ["data:demo/step/7", "node_1.c0", "rod_1.a", "2.9"]
+    assert lines[0].index("first") == lines[2].index("node_1.c0")
+    assert lines[-1] == "(1 row)"
+    assert run_query(graph, "ASK { ?s a vr:TaskStep }") == "true\n"
+    assert json.loads(run_query(graph, "SELECT ?s { ?s vr:activity vr:Take }", fmt="json"))["head"]["vars"] == ["s"]
+
+
+def test_a_query_may_declare_its_own_prefixes(graph):
+    q = "PREFIX v: <https://w3id.org/vrdemo/ontology#>\nSELECT (COUNT(*) AS ?n) { ?s a v:TaskStep }"
+    assert rows(graph, q) == [["10"]]
+
+
+def test_chain_of_3000_steps_no_recursion_error(tmp_path):
+    segs = [Segment("right", ["Reach", "Take", "PutSomethingSomewhere", "Release"][k % 4], 10 * k, 10 * k + 9,
+                    0.1 * k, 0.1 * k + 0.09) for k in range(3000)]
+    p = tmp_path / "chain.ttl"
+    write_task_graph(build_task_graph(segs, [], rec_id="chain"), p)
+    first, last = f"<{D}chain/step/0>", f"<{D}chain/step/2999>"
+    t0 = time.perf_counter()
+    assert rows(p, f"SELECT (COUNT(*) AS ?n) {{ {first} vr:next+ ?b }}") == [["2999"]]
+    assert rows(p, f"SELECT (COUNT(*) AS ?n) {{ {last} vr:dependsOn+ ?b }}") == [["2999"]]
+    assert run_query(p, r"ASK { data:chain\/step\/0 vr:next+ data:chain\/step\/2999 }") == "true\n"
+    assert len(rows(p, shipped_query("steps_depending_on"), bindings={"step": "data:chain/step/2999"})) == 2999
+    assert time.perf_counter() - t0 < 10      # bound-start paths: milliseconds each
+
+
+@pytest.mark.parametrize("query, word", [
+    ("PREFIX ex: <http://example.org/>\n# insert something\nINSERT DATA { ex:a ex:b ex:c }", "INSERT"),
+    ("# comment first\nLOAD <http://example.org/data.ttl>", "LOAD"),
+    ("DELETE WHERE { ?s ?p ?o }", "DELETE"),
+    ("CLEAR ALL", "CLEAR"), ("DROP GRAPH <http://x/>", "DROP"), ("CREATE GRAPH <http://x/>", "CREATE"),
+    ("SELECT * WHERE { SERVICE <http://example.org/sparql> { ?s ?p ?o } }", "SERVICE"),
+    ("SELECT * WHERE { ?s ?p ?o } ; DROP ALL", "DROP"),
+])
+def test_updates_and_service_are_refused(graph, query, word):
+    with pytest.raises(QueryError, match=f"refused.*{word}") as e:
+        run_query(graph, query)
+    assert "\n" not in str(e.value)
+
+
+def test_words_in_strings_iris_comments_and_variables_are_not_refused(graph):
+    q = ('# DROP ALL, SERVICE\nSELECT ?service ?drop WHERE { ?service vr:label ?drop . '
+         'FILTER(?drop != "INSERT DATA" && ?service != <http://example.org/LOAD>) } LIMIT 1')
+    assert len(rows(graph, q)) == 1
+    assert check_query("SELECT * { ?s vr:label 'it''s # not a comment' }") == {}
+
+
+def test_syntax_error_names_its_position(graph):
+    with pytest.raises(QueryError, match=r"line 3, column \d+") as e:
+        run_query(graph, "SELECT ?s\nWHERE {\n  ?s vr:label ?o . FILTER( }")
+    assert "\n" not in str(e.value) and len(str(e.value)) < 200
+
+
+def test_unknown_prefix_is_one_line(graph):
+    with pytest.raises(QueryError, match=r"unknown prefix 'foo:' at line 2, column 6") as e:
+        run_query(graph, "SELECT * WHERE {\n  ?s foo:bar ?o }")
+    assert "\n" not in str(e.value)
+
+
+def test_not_rdf_file_names_the_file(tmp_path):
+    p = tmp_path / "notes.ttl"
+    p.write_text("this is not { turtle at all\n")
+    with pytest.raises(QueryError, match="notes.ttl: not RDF") as e:
+        run_query(p, "SELECT * { ?s ?p ?o }")
+    assert "\n" not in str(e.value)
+    with pytest.raises(QueryError, match="no such file"):
+        run_query(tmp_path / "missing.nt", "SELECT * { ?s ?p ?o }")
+    with pytest.raises(QueryError, match="not an RDF file"):
+        run_query(tmp_path / "data.csv", "SELECT * { ?s ?p ?o }")
