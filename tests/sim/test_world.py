@@ -1,0 +1,64 @@
+"""The PyBullet world, replay and the commands."""
+import numpy as np
+import pytest
+
+from vrdemo.sim.demonstrator import demonstrate
+from vrdemo.sim.poses import box_corners
+from vrdemo.sim.record import record
+from vrdemo.sim.scene import load_scene
+from vrdemo.sim.thresholds import load_thresholds
+from vrdemo.sim.world import play_physics
+
+pytestmark = pytest.mark.sim
+
+
+@pytest.mark.parametrize("scene,person,seed", [("truss_small", 2, 0), ("truss_small", 7, 3), ("screw", 4, 1)])
+def test_physics_snaps_and_sane(scene, person, seed):
+    sc = load_scene(scene)
+    demo = demonstrate(sc, person, seed, thresholds=load_thresholds())
+    frames = play_physics(demo)
+    snaps = [e for f in frames for e in f.get("events", [])]
+    assert len(snaps) == sum(1 for s in sc.steps if s.kind == "join")
+    half = {p.id: p.half for p in sc.parts}
+    for f in frames:
+        for o, v in f["objects"].items():
+            low = box_corners(v["pos"], v["quat"], half[o])[:, 2].min()
+            assert low > sc.table.top - 0.004, (o, f["t"])          # nothing sinks into the table
+            assert abs(v["pos"][0]) < 0.7 and abs(v["pos"][1]) < 0.5 and v["pos"][2] < 1.6
+
+
+def test_physics_byte_identical(tmp_path):
+    a = record("screw", 6, 2, tmp_path / "a.jsonl.gz")
+    b = record("screw", 6, 2, tmp_path / "b.jsonl.gz")
+    assert a.read_bytes() == b.read_bytes()
+
+
+def test_replay_snapshot_and_gif(tmp_path):
+    from PIL import Image
+    from vrdemo.sim.examples import EXAMPLES_DIR
+    from vrdemo.sim.replay import replay
+    info = replay(EXAMPLES_DIR / "screw_p1.jsonl.gz", snapshot=tmp_path / "s.png",
+                  video=tmp_path / "v.gif", every=90, width=160, height=120)
+    img = np.asarray(Image.open(tmp_path / "s.png"))
+    assert img.shape[:2] == (120, 160) and img.std() > 5        # not a blank image
+    assert info["video_frames"] > 5 and Image.open(tmp_path / "v.gif").n_frames == info["video_frames"]
+
+
+def test_commands(tmp_path, capsys):
+    import argparse
+    from vrdemo.sim.commands import register
+    ap = argparse.ArgumentParser()
+    register(ap.add_subparsers(dest="cmd"))
+    out = tmp_path / "d.jsonl.gz"
+    args = ap.parse_args(["record", "--scene", "screw", "--person", "3", "--seed", "7", "-o", str(out), "--kinematic"])
+    assert args.func(args) == 0 and out.exists()
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("objects: 3\n")
+    args = ap.parse_args(["record", "--scene", str(bad), "-o", str(out)])
+    assert args.func(args) == 2
+    err = capsys.readouterr().err.strip()
+    assert "bad.yaml" in err and "\n" not in err
+    args = ap.parse_args(["record", "--person", "9", "-o", str(out)])
+    assert args.func(args) == 2
+    args = ap.parse_args(["replay", str(tmp_path / "missing.jsonl"), "--snapshot", str(tmp_path / "x.png")])
+    assert args.func(args) == 2
