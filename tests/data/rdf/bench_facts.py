@@ -6,7 +6,7 @@ Synthetic attributes for 2 hands and 20 objects; the rdflib figure is for the
 same triples (parsed from our own N-Triples of a smaller recording, then
 ``Graph.add`` one by one and ``serialize``).
 """
-import os, sys, tempfile, time
+import os, shutil, sys, tempfile, time
 import numpy as np
 from rdflib import Graph
 from vrdemo.reasoner.facts import write_facts
@@ -59,6 +59,7 @@ def main(frames=324_000, small=20_000):
     n = len(triples)
     print(f"rdflib ({small} frames, {n} triples): add {n/(t1-t0):,.0f}/s; add+serialize nt "
           f"{n/(t2-t0):,.0f}/s; add+serialize ttl {n/(t1-t0+t3-t2):,.0f}/s")
+    shutil.rmtree(d)
 
 
 if __name__ == "__main__":
