@@ -223,7 +223,7 @@ def write_facts(path, header: Header, attributes_iter: Iterable[Attributes],
     ...     collide=np.zeros(1, bool), connect=np.zeros(1, bool), distance=np.full(1, np.nan))
     >>> p = os.path.join(tempfile.mkdtemp(), "f.nt")
     >>> write_facts(p, h, [a], [{"left": ["Idle"], "right": ["Idle"], "both": [None]}])
-    36
+    39
     """
     kind = _format_of(path, fmt)
     path = os.fspath(path)

@@ -523,8 +523,13 @@ def _draw_png(G: nx.DiGraph, path: str) -> None:
     nxt = [(u, v) for u, v, e in G.edges(data=True) if not e.get("depends")]
     nx.draw_networkx_edges(G, pos, edgelist=nxt, ax=ax, style="dashed", edge_color="0.6",
                            arrows=True, arrowsize=10, connectionstyle="arc3,rad=0.15", node_size=2500)
-    nx.draw_networkx_edges(G, pos, edgelist=dep, ax=ax, edge_color="tab:blue", arrows=True,
+    # edges along a lane that skip steps are bent, so they do not run through the steps between
+    skip = [(u, v) for u, v in dep if pos[u][1] == pos[v][1] and abs(pos[v][0] - pos[u][0]) > 3.5]
+    straight = [e for e in dep if e not in set(skip)]
+    nx.draw_networkx_edges(G, pos, edgelist=straight, ax=ax, edge_color="tab:blue", arrows=True,
                            arrowsize=14, node_size=2500)
+    nx.draw_networkx_edges(G, pos, edgelist=skip, ax=ax, edge_color="tab:blue", arrows=True,
+                           arrowsize=14, node_size=2500, connectionstyle="arc3,rad=-0.25")
     colours = {"Reach": "#cfe8ff", "Take": "#c9f2c9", "PutSomethingSomewhere": "#fff2b3",
                "Release": "#f2d4f7", "Approach": "#ffd9b3", "Revolve": "#ffe0e0", "PinInHole": "#ffb3b3"}
     for n in nodes:
