@@ -1,0 +1,141 @@
+"""5. SPARQL: each shipped query on the task graph of the one-hour recording.
+
+The task graph (thousands of steps) of the seeded one-hour sparse session
+(--quick: the 32,400-frame one), built in process with ``reason`` +
+``build_task_graph`` + ``task_graph_to_rdf``, loaded once into a pyoxigraph
+Store. Each query: ``run_query(store, text)`` median of up to 20 runs (after
+one warm-up; a query still running at its time limit is reported as TIMEOUT).
+Baseline, same run, same graph and query: rdflib's prepared query, result
+rows materialised, with the same time limit and RecursionError caught.
+Each (engine, query) runs in a forked child so a runaway query can be stopped.
+Target: <= 50 ms each.
+"""
+from __future__ import annotations
+
+import multiprocessing as mp
+import statistics
+import time
+import traceback
+
+import common as C
+
+NAME = "sparql"
+TARGET = 0.050
+
+
+def _child(conn, fn, runs, budget):
+    try:
+        n_rows = fn()                                 # warm-up (and the row count)
+        ts = []
+        t_end = time.perf_counter() + budget
+        while len(ts) < runs and (not ts or time.perf_counter() < t_end):
+            t0 = time.perf_counter()
+            fn()
+            ts.append(time.perf_counter() - t0)
+        conn.send(("ok", ts, n_rows))
+    except RecursionError:
+        conn.send(("RecursionError", [], None))
+    except BaseException as e:                        # noqa: BLE001
+        conn.send((f"{type(e).__name__}: {str(e)[:80]}", [], None))
+    finally:
+        conn.close()
+
+
+def _timed(fn, runs, budget, limit):
+    ctx = mp.get_context("fork")
+    a, b = ctx.Pipe(duplex=False)
+    p = ctx.Process(target=_child, args=(b, fn, runs, budget))
+    t0 = time.perf_counter()
+    p.start()
+    b.close()
+    if a.poll(limit):
+        try:
+            res = a.recv()
+        except EOFError:
+            res = ("child died", [], None)
+    else:
+        res = (f"TIMEOUT > {limit:.0f} s", [], None)
+    p.kill() if p.is_alive() else None
+    p.join()
+    return res, time.perf_counter() - t0
+
+
+def build_graph(quick: bool, seed: int = 0):
+    from vrdemo.reasoner.pipeline import reason
+    from vrdemo.reasoner.sparql import load_store
+    from vrdemo.reasoner.taskgraph import build_task_graph, task_graph_to_rdf
+    frames = 32_400 if quick else C.ONE_HOUR
+    path, _ = C.cached_session(frames, seed, False)
+    model, _ = C.get_model()
+    times = {}
+    t0 = time.perf_counter()
+    res = reason(path, model)
+    times["reason (in process)"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    G = build_task_graph(res.segments, res.snaps, res.header, rec_id="bench")
+    times["build_task_graph"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    g = task_graph_to_rdf(G, "bench")
+    times["task_graph_to_rdf (rdflib Graph)"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    store = load_store(g)
+    times["load_store (rdflib -> pyoxigraph)"] = time.perf_counter() - t0
+    return frames, res, G, g, store, times
+
+
+def run(quick: bool, seed: int = 0):
+    try:
+        import vrdemo.reasoner.recording  # noqa: F401
+    except ImportError:
+        msg = "SKIPPED: the reader (vrdemo.reasoner.recording) is missing"
+        C.table("sparql", ["what", "result"], [["shipped queries", msg]])
+        C.target(NAME, "shipped queries", msg, "<= 50 ms", None)
+        return
+    from rdflib.plugins.sparql import prepareQuery
+    from vrdemo.reasoner.sparql import DEFAULT_PREFIXES, run_query, shipped_queries, shipped_query
+    frames, res, G, g, store, btimes = build_graph(quick, seed)
+    n_steps, n_trip = G.number_of_nodes(), len(g)
+    C.table(f"sparql: building the task graph ({frames:,} frames)", ["stage", "time"],
+            [[k, f"{v:.2f} s"] for k, v in btimes.items()],
+            [f"{len(res.segments):,} segments -> {n_steps:,} steps, {G.number_of_edges():,} edges, "
+             f"{n_trip:,} triples"])
+    runs = 20
+    budget = 5.0 if quick else 15.0
+    limit = 10.0 if quick else 60.0
+    mid = f"data:bench/step/{n_steps // 2}"
+    jobs = [(q, shipped_query(q), None) for q in shipped_queries()]
+    jobs.append(("steps_depending_on, ?step bound (middle step)", shipped_query("steps_depending_on"),
+                 {"step": mid}))
+    rows = []
+    for name, text, bind in jobs:
+        def ox_fn(text=text, bind=bind):
+            out = run_query(store, text, bindings=bind)
+            last = out.rstrip().splitlines()[-1]
+            return last.strip("()")
+        initb = None
+        if bind:
+            from rdflib import URIRef
+            from vrdemo.reasoner.sparql import _expand
+            initb = {k: URIRef(_expand(v, DEFAULT_PREFIXES)) for k, v in bind.items()}
+        pq = prepareQuery(text, initNs=dict(DEFAULT_PREFIXES))
+
+        def rdf_fn(pq=pq, initb=initb):
+            r = g.query(pq, initBindings=initb) if initb else g.query(pq)
+            return f"{len(list(r)):,} rows"
+        (st_o, ts_o, rows_o), _ = _timed(ox_fn, runs, budget, limit)
+        (st_r, ts_r, rows_r), _ = _timed(rdf_fn, runs, budget, limit)
+        med_o = statistics.median(ts_o) if ts_o else None
+        med_r = statistics.median(ts_r) if ts_r else None
+        ok = med_o is not None and med_o <= TARGET
+        rows.append([name, rows_o or "", C.ms(med_o) if med_o is not None else st_o, len(ts_o),
+                     C.ms(med_r) if med_r is not None else st_r, len(ts_r),
+                     f"{med_r / med_o:,.1f}x" if med_o and med_r else "",
+                     "PASS" if ok else "FAIL"])
+        C.target(NAME, name, C.ms(med_o) if med_o is not None else st_o, "<= 50 ms", ok,
+                 f"rdflib {C.ms(med_r) if med_r is not None else st_r}")
+    C.table(f"sparql: shipped queries on the task graph ({n_steps:,} steps, {n_trip:,} triples)"
+            + (" (quick: 6-minute recording)" if quick else ""),
+            ["query", "rows", "pyoxigraph run_query median", "runs", "rdflib median", "runs",
+             "rdflib / ours", "<= 50 ms"], rows,
+            [f"time limit per (engine, query) {limit:.0f} s; up to {runs} runs within {budget:.0f} s "
+             "after one warm-up."])
