@@ -118,13 +118,19 @@ def measure_reason(quick: bool, seed: int = 0, reps: int | None = None):
 
 def measure_facts(quick: bool, info, seed: int = 0):
     name = "facts"
-    if info is None:
+    if info is None or not _reader_available():
         msg = "SKIPPED: the reader is missing"
         C.table("facts", ["what", "result"], [["vrdemo reason --facts", msg]])
         C.target(name, "triples/s", msg, ">= 500,000/s", None)
         return
     from rdflib import Graph
     mfile = C.model_file()
+    if "sparse" not in info:                 # run on its own: time the plain pass once
+        frames = 32_400 if quick else C.ONE_HOUR
+        path, _ = C.cached_session(frames, seed, False)
+        _warm(path)
+        r = C.run_measured([sys.executable, "-m", "vrdemo", "reason", str(path), "--model", str(mfile)])
+        info["sparse"] = dict(path=path, r_wall=r["wall"])
     d = info["sparse"]
     out_dir = Path(tempfile.mkdtemp(prefix="vrdemo-bench-facts-", dir=C.CACHE))
     out = out_dir / "facts.nt"
@@ -181,3 +187,7 @@ def measure_facts(quick: bool, info, seed: int = 0):
 
 def run(quick: bool, seed: int = 0):
     return measure_reason(quick, seed)
+
+
+def run_facts(quick: bool, seed: int = 0, info=None):
+    measure_facts(quick, info if info is not None else {}, seed)

@@ -1,0 +1,73 @@
+"""Benchmarks of vrdemo: one entry point.
+
+    python benchmarks/run.py [--quick] [--only NAME[,NAME...]] [--seed N]
+
+NAME: streaming, tree, reason, facts, sparql, crosscheck, sim. Each benchmark
+prints its table (measured figure, target, ratio against a baseline measured
+in the same run); a summary of every target with PASS/FAIL comes last.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+import traceback
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+import common as C  # noqa: E402
+
+ORDER = ["streaming", "tree", "reason", "facts", "sparql", "crosscheck", "sim"]
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="small sizes (about 2 minutes), scaled figures marked")
+    ap.add_argument("--only", default="", help="comma-separated benchmark names: " + ", ".join(ORDER))
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args(argv)
+    only = [x.strip() for x in args.only.split(",") if x.strip()] or ORDER
+    unknown = [x for x in only if x not in ORDER]
+    if unknown:
+        ap.error(f"unknown benchmark(s) {', '.join(unknown)} (known: {', '.join(ORDER)})")
+    C.CACHE.mkdir(parents=True, exist_ok=True)
+    print(f"# vrdemo benchmarks ({'quick' if args.quick else 'full'}), seed {args.seed}, "
+          f"python {sys.version.split()[0]}, {os.cpu_count()} CPUs, cache {C.CACHE}")
+    t_all = time.perf_counter()
+    timings = []
+    reason_info = None
+    for name in ORDER:
+        if name not in only:
+            continue
+        t0 = time.perf_counter()
+        try:
+            if name == "streaming":
+                import bench_streaming as m; m.run(args.quick, args.seed)
+            elif name == "tree":
+                import bench_tree as m; m.run(args.quick, args.seed)
+            elif name == "reason":
+                import bench_reason as m; reason_info = m.run(args.quick, args.seed)
+            elif name == "facts":
+                import bench_reason as m; m.run_facts(args.quick, args.seed, reason_info)
+            elif name == "sparql":
+                import bench_sparql as m; m.run(args.quick, args.seed)
+            elif name == "crosscheck":
+                import bench_crosscheck as m; m.run(args.quick, args.seed)
+            elif name == "sim":
+                import bench_sim as m; m.run(args.quick, args.seed)
+        except Exception as e:  # noqa: BLE001 - one broken benchmark must not hide the others
+            traceback.print_exc()
+            C.target(name, "benchmark run", f"ERROR: {type(e).__name__}: {str(e)[:100]}", "", False)
+        timings.append((name, time.perf_counter() - t0))
+    rows = [[r["bench"], r["what"], r["measured"], r["target"],
+             "SKIP" if r["ok"] is None else ("PASS" if r["ok"] else "FAIL"), r["note"]] for r in C.RESULTS]
+    total = time.perf_counter() - t_all
+    C.table(f"summary ({'quick' if args.quick else 'full'} run, {total:,.0f} s: "
+            + ", ".join(f"{n} {t:.0f} s" for n, t in timings) + ")",
+            ["benchmark", "what", "measured", "target", "result", "note"], rows)
+    return 0 if all(r["ok"] is not False for r in C.RESULTS) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
