@@ -38,7 +38,8 @@ def table(title: str, header: list[str], rows: list[list], notes: list[str] = ()
     print("| " + " | ".join(h.ljust(w[i]) for i, h in enumerate(header)) + " |")
     print("| " + " | ".join("-" * w[i] for i in range(len(header))) + " |")
     for r in rows:
-        print("| " + " | ".join(c.rjust(w[i]) if i else c.ljust(w[i]) for i, c in enumerate(r)) + " |")
+        print("| " + " | ".join(c.ljust(w[i]) if (not i or (c[:1].isalpha() and c not in ("PASS", "FAIL", "SKIP")))
+                                else c.rjust(w[i]) for i, c in enumerate(r)) + " |")
     for n in notes:
         print(f"  {n}")
     sys.stdout.flush()
