@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .geometry import quat_conj_rotate, quat_rotate, rotation_chord
+from .geometry import quat_normalise, quat_rotate, rotation_chord
 from .records import Attributes, Chunk, Header
 
 __all__ = ["compute_attributes", "StreamingAttributes", "FrameInput", "AttributeEngine"]
@@ -55,15 +55,32 @@ class FrameInput:
 # --------------------------------------------------------------------------
 # array kernels (any leading shape)
 
-def _window_speeds(t_lo, t_hi, p_lo, p_hi, q_lo, q_hi):
-    """Linear speed, angular speed and velocity between two poses of each hand."""
-    dt = t_hi - t_lo                                   # (n,)
-    ok = dt > 0.0
+def _window_speeds(T, P, Q, lo, k, hi, span_ok):
+    """Smoothed linear and angular speed of each hand at frames ``k``.
+
+    The window ``[lo, hi]`` around each frame is cut at the frame into two
+    halves, ``[lo, k]`` and ``[k, hi]``; the speed is the distance between the
+    halves' mean poses over the time between their mean times. Averaging
+    every sample of the window keeps jitter and tremor down far better than
+    a difference of two samples. ``T``, ``P``, ``Q`` are ``(pre, post)``
+    prefix sums (see :class:`_HandTimeline`) of time, hand positions and
+    sign-aligned hand quaternions, indexed by frame. Where the recording's
+    start or end cuts a half window to less than half its length
+    (``span_ok`` False) the speed is 0: a single sample is all noise.
+    """
+    n1 = (k - lo + 1).astype(np.float64)
+    n2 = (hi - k + 1).astype(np.float64)
+    t1 = (T[1][k] - T[0][lo]) / n1
+    t2 = (T[1][hi] - T[0][k]) / n2
+    dt = t2 - t1
+    ok = (dt > 0.0) & span_ok
     inv = np.where(ok, 1.0 / np.where(ok, dt, 1.0), 0.0)[:, None]
-    d = p_hi - p_lo                                    # (n, H, 3)
+    d = (P[1][hi] - P[0][k]) / n2[:, None, None] - (P[1][k] - P[0][lo]) / n1[:, None, None]
     vel = d * inv[..., None]
     speed = np.sqrt(d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2]) * inv
-    angular = 2.0 * rotation_chord(q_lo, q_hi) * inv
+    q1 = (Q[1][k] - Q[0][lo]) / n1[:, None, None]
+    q2 = (Q[1][hi] - Q[0][k]) / n2[:, None, None]
+    angular = 2.0 * rotation_chord(quat_normalise(q1), quat_normalise(q2)) * inv
     return speed, angular, vel
 
 
@@ -358,22 +375,62 @@ def _fill_pairs(engine, out, rows, keys, obj_pos, obj_quat, contacts, connectabl
 # batch form
 
 class _HandTimeline:
-    """Hand poses of recent frames, for centred speed windows across chunks."""
+    """Prefix sums of recent hand poses, for centred speed windows across chunks.
+
+    Sums run from the first frame of the recording, added one frame after
+    the other (``np.add.accumulate`` is sequential), so the streaming form
+    can keep the same sums with plain float additions and get the same bits.
+    Quaternions are sign-aligned with the previous frame first (q and -q
+    are one rotation).
+    """
 
     def __init__(self, H):
         self.t = np.zeros(0)
-        self.p = np.zeros((0, H, 3))
-        self.q = np.zeros((0, H, 4))
+        self.T = (np.zeros(0), np.zeros(0))
+        self.P = (np.zeros((0, H, 3)), np.zeros((0, H, 3)))
+        self.Q = (np.zeros((0, H, 4)), np.zeros((0, H, 4)))
+        self.carry_t = 0.0
+        self.carry_p = np.zeros((H, 3))
+        self.carry_q = np.zeros((H, 4))
+        self.last_raw = None            # (H, 4) quaternion of the last frame, as recorded
+        self.sign = np.ones(H)
+
+    @staticmethod
+    def _prefix(carry, x):
+        post = np.add.accumulate(np.concatenate([carry[None], x]), axis=0)[1:]
+        pre = np.concatenate([carry[None], post[:-1]])
+        return pre, post
 
     def extend(self, t, p, q):
+        if self.last_raw is None:
+            prev, cur = q[:-1], q[1:]
+        else:
+            prev, cur = np.concatenate([self.last_raw[None], q[:-1]]), q
+        dot = (prev[..., 0] * cur[..., 0] + prev[..., 1] * cur[..., 1] + prev[..., 2] * cur[..., 2]
+               + prev[..., 3] * cur[..., 3])
+        flip = np.where(dot < 0.0, -1.0, 1.0)
+        if self.last_raw is None:
+            flip = np.concatenate([np.ones((1, q.shape[1])), flip])
+        sign = self.sign * np.multiply.accumulate(flip, axis=0)
+        qa = q * sign[..., None]
+        self.sign = sign[-1].copy()
+        self.last_raw = q[-1].copy()
+        T = self._prefix(np.array(self.carry_t), t)
+        P = self._prefix(self.carry_p, p)
+        Q = self._prefix(self.carry_q, qa)
+        self.carry_t, self.carry_p, self.carry_q = T[1][-1], P[1][-1], Q[1][-1]
         self.t = np.concatenate([self.t, t])
-        self.p = np.concatenate([self.p, p])
-        self.q = np.concatenate([self.q, q])
+        self.T = tuple(np.concatenate([a, b]) for a, b in zip(self.T, T))
+        self.P = tuple(np.concatenate([a, b]) for a, b in zip(self.P, P))
+        self.Q = tuple(np.concatenate([a, b]) for a, b in zip(self.Q, Q))
 
     def trim_before(self, t_min):
         cut = int(np.searchsorted(self.t, t_min, "left"))
         if cut > 0:
-            self.t, self.p, self.q = self.t[cut:], self.p[cut:], self.q[cut:]
+            self.t = self.t[cut:]
+            self.T = tuple(a[cut:] for a in self.T)
+            self.P = tuple(a[cut:] for a in self.P)
+            self.Q = tuple(a[cut:] for a in self.Q)
 
 
 def compute_attributes(header: Header, chunks, thresholds: dict,
@@ -434,8 +491,11 @@ def _batch_chunk(engine: AttributeEngine, tl: _HandTimeline, c: Chunk, half_w: f
     n, H, th = len(c), engine.H, engine.th
     t = c.t
     lo = np.searchsorted(tl.t, t - half_w, "left")
+    k = np.searchsorted(tl.t, t, "left")
     hi = np.searchsorted(tl.t, t + half_w, "right") - 1
-    speed, angular, vel = _window_speeds(tl.t[lo], tl.t[hi], tl.p[lo], tl.p[hi], tl.q[lo], tl.q[hi])
+    quarter = half_w * 0.5
+    span_ok = (t - tl.t[lo] >= quarter) & (tl.t[hi] - t >= quarter)
+    speed, angular, vel = _window_speeds(tl.T, tl.P, tl.Q, lo, k, hi, span_ok)
     M, B = _object_frames(c.obj_pos, c.obj_quat)
     dist, approach = _hand_object(c.hand_pos, vel, M, B, engine.geo.half)
     dist, approach = np.swapaxes(dist, 1, 2), np.swapaxes(approach, 1, 2)   # (n, H, O)
@@ -502,28 +562,49 @@ class StreamingAttributes:
     def __init__(self, header: Header, thresholds: dict):
         self.engine = AttributeEngine(header, thresholds)
         self.half_w = self.engine.th["speed_window"] / 2.0
-        self.hist: deque = deque()     # (t, hand_pos list, hand_quat list) of recent frames
-        self.pending: deque = deque()  # frames not yet emitted
+        H = len(header.hands)
+        self.hist: deque = deque()     # per frame: (t, index, T, P, Q) prefix sums before/after
+        self.pending: deque = deque()  # (frame, its hist entry) not yet emitted
+        self._count = 0
+        self._t = 0.0
+        self._p = [[0.0, 0.0, 0.0] for _ in range(H)]
+        self._q = [[0.0, 0.0, 0.0, 0.0] for _ in range(H)]
+        self._last_raw = None
+        self._sign = [1.0] * H
         self._pose_key = None
         self._frames = None
 
     def push(self, frame: FrameInput) -> list[Attributes]:
-        self.hist.append((frame.t, frame.hand_pos.tolist(), frame.hand_quat.tolist()))
-        self.pending.append(frame)
+        raw = frame.hand_quat.tolist()
+        if self._last_raw is not None:
+            for h, (a, b) in enumerate(zip(self._last_raw, raw)):
+                if a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3] < 0.0:
+                    self._sign[h] = -self._sign[h]
+        self._last_raw = raw
+        t_pre, p_pre, q_pre = self._t, self._p, self._q
+        self._t = t_pre + frame.t
+        self._p = [[a + b for a, b in zip(pp, x)] for pp, x in zip(p_pre, frame.hand_pos.tolist())]
+        self._q = [[a + b * sg for a, b in zip(qq, x)]
+                   for qq, x, sg in zip(q_pre, raw, self._sign)]
+        entry = (frame.t, self._count, (t_pre, self._t), (p_pre, self._p), (q_pre, self._q))
+        self._count += 1
+        self.hist.append(entry)
+        self.pending.append((frame, entry))
         out = []
-        while self.pending and frame.t > self.pending[0].t + self.half_w:
-            out.append(self._emit(self.pending.popleft()))
+        while self.pending and frame.t > self.pending[0][0].t + self.half_w:
+            out.append(self._emit(*self.pending.popleft()))
         return out
 
     def flush(self) -> list[Attributes]:
         out = []
         while self.pending:
-            out.append(self._emit(self.pending.popleft()))
+            out.append(self._emit(*self.pending.popleft()))
         return out
 
-    def _speeds(self, t):
+    def _speeds(self, me):
         """Centred-window speeds of each hand, in the same arithmetic as the batch form."""
         hist, hw = self.hist, self.half_w
+        t = me[0]
         t_lo = t - hw
         while hist[0][0] < t_lo:
             hist.popleft()
@@ -534,23 +615,38 @@ class StreamingAttributes:
                 hi = item
             else:
                 break
-        dt = hi[0] - lo[0]
-        inv = 1.0 / dt if dt > 0.0 else 0.0
+        n1 = float(me[1] - lo[1] + 1)
+        n2 = float(hi[1] - me[1] + 1)
+        dt = (hi[2][1] - me[2][0]) / n2 - (me[2][1] - lo[2][0]) / n1
+        quarter = hw * 0.5
+        span_ok = t - lo[0] >= quarter and hi[0] - t >= quarter
+        inv = 1.0 / dt if dt > 0.0 and span_ok else 0.0
         speed, angular, vel = [], [], []
-        for (p0, p1, q0, q1) in zip(lo[1], hi[1], lo[2], hi[2]):
-            dx, dy, dz = p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]
+        sqrt = math.sqrt
+        for h in range(len(self._sign)):
+            a1, a0, b1, b0 = hi[3][1][h], me[3][0][h], me[3][1][h], lo[3][0][h]
+            dx = (a1[0] - a0[0]) / n2 - (b1[0] - b0[0]) / n1
+            dy = (a1[1] - a0[1]) / n2 - (b1[1] - b0[1]) / n1
+            dz = (a1[2] - a0[2]) / n2 - (b1[2] - b0[2]) / n1
             vel.append((dx * inv, dy * inv, dz * inv))
-            speed.append(math.sqrt(dx * dx + dy * dy + dz * dz) * inv)
-            d = q0[0] * q1[0] + q0[1] * q1[1] + q0[2] * q1[2] + q0[3] * q1[3]
-            s = -1.0 if d < 0.0 else 1.0
-            cx, cy = q1[0] * s - q0[0], q1[1] * s - q0[1]
-            cz, cw = q1[2] * s - q0[2], q1[3] * s - q0[3]
-            angular.append(2.0 * math.sqrt(cx * cx + cy * cy + cz * cz + cw * cw) * inv)
+            speed.append(sqrt(dx * dx + dy * dy + dz * dz) * inv)
+            c1, c0, e1, e0 = hi[4][1][h], me[4][0][h], me[4][1][h], lo[4][0][h]
+            q1 = [(e1[i] - e0[i]) / n1 for i in range(4)]
+            q2 = [(c1[i] - c0[i]) / n2 for i in range(4)]
+            m1 = sqrt(q1[0] * q1[0] + q1[1] * q1[1] + q1[2] * q1[2] + q1[3] * q1[3])
+            m2 = sqrt(q2[0] * q2[0] + q2[1] * q2[1] + q2[2] * q2[2] + q2[3] * q2[3])
+            q1 = [x / m1 for x in q1]
+            q2 = [x / m2 for x in q2]
+            d = q1[0] * q2[0] + q1[1] * q2[1] + q1[2] * q2[2] + q1[3] * q2[3]
+            sg = -1.0 if d < 0.0 else 1.0
+            cx, cy = q2[0] * sg - q1[0], q2[1] * sg - q1[1]
+            cz, cw = q2[2] * sg - q1[2], q2[3] * sg - q1[3]
+            angular.append(2.0 * sqrt(cx * cx + cy * cy + cz * cz + cw * cw) * inv)
         return speed, angular, vel
 
-    def _emit(self, f: FrameInput) -> Attributes:
+    def _emit(self, f: FrameInput, entry) -> Attributes:
         e, th, H = self.engine, self.engine.th, self.engine.H
-        speed, angular, vel = self._speeds(f.t)
+        speed, angular, vel = self._speeds(entry)
         key = (f.obj_pos, f.obj_quat)
         if (self._pose_key is None or not (self._pose_key[0] is key[0] or np.array_equal(
                 self._pose_key[0], key[0])) or not (self._pose_key[1] is key[1] or

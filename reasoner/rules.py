@@ -35,7 +35,7 @@ FEATURES = {
 REQUIRED_THRESHOLDS = (
     "speed_window", "speed_on", "speed_off", "angular_on", "angular_off",
     "acted_on_radius", "approach_speed", "acted_on_hold", "grasp_radius",
-    "alpha", "epsilon_d", "epsilon_cos", "contact_margin",
+    "alpha", "epsilon_d", "epsilon_cos", "contact_margin", "onset_floor", "onset_max_back",
 )
 
 

@@ -7,15 +7,19 @@ thresholds:
   # Moving (table 1: hand speed above c). Speeds are measured over a sliding
   # window in time (not frames, so uneven frame times do not matter) and the
   # state switches with hysteresis, so tracking jitter does not flicker it.
-  speed_window: 0.20      # s, centred window over which linear and angular speed are measured
-  speed_on: 0.08          # c, m/s: a still hand starts Moving above this
-  speed_off: 0.04         # m/s: a moving hand stops below this (and below angular_off)
+  speed_window: 0.30      # s, centred window over which linear and angular speed are measured
+  speed_on: 0.04          # c, m/s: a still hand starts Moving above this
+  speed_off: 0.02         # m/s: a moving hand stops below this (and below angular_off)
   angular_on: 0.60        # rad/s: a hand turning in place (revolving a part) is Moving
   angular_off: 0.30       # rad/s
+  # A movement's first frames, while the speed is still rising from rest,
+  # belong to the movement that follows (see reasoner/onsets.py).
+  onset_floor: 0.005      # m/s: below this the speed is rest, not a rising movement
+  onset_max_back: 0.40    # s: how far back before a recognised movement its onset is looked for
   # ObjectActedOn (table 1: the object the hand approaches, distance -> 0).
-  acted_on_radius: 0.40   # m from the hand to the object's box
-  approach_speed: 0.05    # m/s the distance must shrink by for the hand to be approaching
-  acted_on_hold: 0.06     # m: a hand that has approached an object and stays this close keeps acting on it
+  acted_on_radius: 0.60   # m from the hand to the object's box
+  approach_speed: 0.02    # m/s the distance must shrink by for the hand to be approaching
+  acted_on_hold: 0.30     # m: a hand that has approached an object and stays this close keeps acting on it
   # ObjectInHand when a recording has no `held` field (spec): the nearest
   # object within this distance of the hand, when the grip closes.
   grasp_radius: 0.06      # m from the hand to the object's box

@@ -1,0 +1,101 @@
+"""Online recognition: one frame in, labels and finished segments out.
+
+The streaming counterpart of :func:`~.pipeline.reason`, for a recogniser
+running beside a headset or a robot: attributes (streaming form), the
+compiled trees (table look-ups), the onset refinement and the segmenter,
+one frame at a time. A frame's labels come out ``speed_window / 2 +
+onset_max_back`` seconds after it went in: the centred speed window needs
+that much of the future, and a movement's first frames are only known to be
+its onset once the movement is recognised. The labels and segments are the
+same as :func:`~.pipeline.reason` gives for the whole recording.
+"""
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+
+from .attributes import FrameInput, StreamingAttributes
+from .model import ActivityModel
+from .onsets import OnsetDelay, onset_pairs
+from .records import Header, Segment
+from .segments import StreamingSegmenter
+
+__all__ = ["OnlineRecogniser", "FrameLabels", "FrameInput"]
+
+
+@dataclass(frozen=True)
+class FrameLabels:
+    line: int
+    t: float
+    hands: tuple            # activity name per hand
+    both: str | None        # two-hand activity, or None
+
+
+class OnlineRecogniser:
+    """Streaming attributes + tree + segmenter.
+
+    >>> # rec = OnlineRecogniser(header, model)
+    >>> # labels, segments = rec.push(frame_input)
+    """
+
+    def __init__(self, header: Header, model: ActivityModel):
+        self.header, self.model = header, model
+        self.attrs = StreamingAttributes(header, model.rules.thresholds)
+        self.seg = StreamingSegmenter(model.classes, header.hands,
+                                      tuple(o.id for o in header.objects))
+        self.hand_table = model.code_tables["hand"].tolist()
+        self.both_table = model.code_tables["both"].tolist()
+        self.names = model.classes
+        th = model.rules.thresholds
+        pairs = onset_pairs(model.rules, model.classes)
+        self.max_back = max(1, int(round(th["onset_max_back"] * header.rate_hz)))
+        self.delays = [OnsetDelay(pairs, th["onset_floor"], self.max_back) for _ in header.hands]
+        self.held: deque = deque()        # frames waiting for their onset decision
+
+    def _codes(self, a):
+        H = len(self.header.hands)
+        mv, ih, ao, cl = a.moving[0].tolist(), a.in_hand[0].tolist(), a.acted_on[0].tolist(), a.closed[0].tolist()
+        hc = [self.hand_table[(mv[h] << 3) | ((ih[h] >= 0) << 2) | ((ao[h] >= 0) << 1) | cl[h]]
+              for h in range(H)]
+        if a.both_valid[0]:
+            bc = self.both_table[(bool(a.both_moving[0]) << 3) | (bool(a.close[0]) << 2)
+                                 | (bool(a.collide[0]) << 1) | bool(a.connect[0])]
+        else:
+            bc = -1
+        return hc, bc, ih, ao, a.speed[0].tolist()
+
+    def _finish(self, item, hc) -> tuple[FrameLabels, list[Segment]]:
+        line, t, _, bc, ih, ao = item
+        segs = self.seg.push(t, hc, bc, ih, ao)
+        names = self.names
+        return FrameLabels(line, t, tuple(names[c] for c in hc),
+                           names[bc] if bc >= 0 else None), segs
+
+    def _run(self, attrs, flush: bool):
+        labels, segs = [], []
+        outs = []
+        for a in attrs:
+            hc, bc, ih, ao, sp = self._codes(a)
+            self.held.append((int(a.line[0]), float(a.t[0]), hc, bc, ih, ao))
+            outs.append([d.push(c, v) for d, c, v in zip(self.delays, hc, sp)])
+        final = [[] for _ in self.delays]
+        for o in outs:
+            for h, codes in enumerate(o):
+                final[h] += codes
+        if flush:
+            for h, d in enumerate(self.delays):
+                final[h] += d.flush()
+        for k in range(len(final[0]) if final else 0):
+            item = self.held.popleft()
+            lab, s = self._finish(item, [final[h][k] for h in range(len(final))])
+            labels.append(lab)
+            segs += s
+        return labels, segs
+
+    def push(self, frame: FrameInput) -> tuple[list[FrameLabels], list[Segment]]:
+        return self._run(self.attrs.push(frame), flush=False)
+
+    def flush(self) -> tuple[list[FrameLabels], list[Segment]]:
+        labels, segs = self._run(self.attrs.flush(), flush=True)
+        segs += self.seg.flush()
+        return labels, segs

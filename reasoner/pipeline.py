@@ -1,0 +1,272 @@
+"""One pass over a recording: read, attributes, tree, segments, and the outputs.
+
+The recording is streamed chunk by chunk (memory stays bounded however long
+it is); only per-frame activity codes and object indices (a few bytes a
+frame) are kept, to build the segments at the end.
+"""
+from __future__ import annotations
+
+import csv
+import os
+import tempfile
+from collections import deque
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .attributes import AttributeEngine, compute_attributes
+from .model import ActivityModel
+from .onsets import onset_pairs, refine_onsets
+from .recording import open_recording
+from .records import Header, ReadReport, Segment
+from .segments import build_segments
+
+__all__ = ["ReasonResult", "reason", "AtomicWriter", "FRAME_COLUMNS"]
+
+
+@dataclass
+class ReasonResult:
+    header: Header
+    report: ReadReport
+    classes: list[str]
+    t: np.ndarray                    # (n,)
+    line: np.ndarray                 # (n,)
+    hand_codes: np.ndarray           # (n, H) index into classes
+    both_codes: np.ndarray           # (n,) index into classes, -1: none
+    in_hand: np.ndarray              # (n, H) object index, -1: none
+    acted_on: np.ndarray             # (n, H)
+    segments: list[Segment]
+    snaps: list[dict]
+    truth: dict | None = None        # channel -> list of activity name or None, when present
+    source: str = ""
+
+    @property
+    def frames(self) -> int:
+        return len(self.t)
+
+    def labels(self, channel: str) -> list:
+        """Activity names (or None) per frame of one channel."""
+        if channel == "both":
+            codes = self.both_codes
+        elif channel in self.header.hands:
+            codes = self.hand_codes[:, self.header.hands.index(channel)]
+        else:
+            return [None] * self.frames
+        names = self.classes + [None]
+        return [names[c] for c in codes.tolist()]
+
+
+class AtomicWriter:
+    """A text file written under a temporary name and renamed into place on success."""
+
+    def __init__(self, path: str | os.PathLike):
+        self.path = os.fspath(path)
+        folder = os.path.dirname(os.path.abspath(self.path))
+        fd, self.tmp = tempfile.mkstemp(prefix="." + os.path.basename(self.path) + ".",
+                                        suffix=".part", dir=folder)
+        self.f = os.fdopen(fd, "w", encoding="utf-8", newline="", buffering=1 << 20)
+
+    def commit(self):
+        self.f.close()
+        os.replace(self.tmp, self.path)
+
+    def abort(self):
+        try:
+            self.f.close()
+        finally:
+            if os.path.exists(self.tmp):
+                os.unlink(self.tmp)
+
+
+FRAME_COLUMNS = ["t", "left", "right", "both", "line"]
+
+
+def _frame_header(hands) -> list[str]:
+    cols = list(FRAME_COLUMNS)
+    for h in hands:
+        cols += [f"{h}_Moving", f"{h}_ObjectInHand", f"{h}_ObjectActedOn", f"{h}_HandState",
+                 f"{h}_speed", f"{h}_angular_speed"]
+    cols += ["ObjectDistance", "CollideFlag", "ConnectFlag", "distance"]
+    return cols
+
+
+def _fmt_float(x: float) -> str:
+    return "" if x != x else f"{x:.4f}"
+
+
+class _FramesCsv:
+    def __init__(self, path, header: Header, classes):
+        self.w = AtomicWriter(path)
+        self.header = header
+        self.names = list(classes) + [""]
+        self.ids = [o.id for o in header.objects] + [""]
+        self.csv = csv.writer(self.w.f, lineterminator="\n")
+        self.csv.writerow(_frame_header(header.hands))
+
+    def write(self, a, hand_codes, both_codes):
+        hands = self.header.hands
+        names, ids = self.names, self.ids
+        H = len(hands)
+        col = {h: k for k, h in enumerate(hands)}
+        hc, bc = hand_codes.tolist(), both_codes.tolist()
+        mv, ih, ao, cl = a.moving.tolist(), a.in_hand.tolist(), a.acted_on.tolist(), a.closed.tolist()
+        sp, an = a.speed.tolist(), a.angular.tolist()
+        bv, cs, co, cn, di = (a.both_valid.tolist(), a.close.tolist(), a.collide.tolist(),
+                              a.connect.tolist(), a.distance.tolist())
+        rows = []
+        for k in range(len(a)):
+            r = [f"{a.t[k]:.6f}",
+                 names[hc[k][col["left"]]] if "left" in col else "",
+                 names[hc[k][col["right"]]] if "right" in col else "",
+                 names[bc[k]], int(a.line[k])]
+            for h in range(H):
+                r += ["Move" if mv[k][h] else "NotMove", ids[ih[k][h]], ids[ao[k][h]],
+                      "Close" if cl[k][h] else "Open", f"{sp[k][h]:.4f}", f"{an[k][h]:.4f}"]
+            if bv[k]:
+                r += ["close" if cs[k] else "far", str(co[k]), str(cn[k]), _fmt_float(di[k])]
+            else:
+                r += ["", "", "", ""]
+            rows.append(r)
+        self.csv.writerows(rows)
+
+
+def reason(path, model: ActivityModel, *, allow_truncated: bool = False,
+           skip_bad_frames: bool = False, frames_csv=None, facts=None, rec_id: str | None = None,
+           min_frames: int = 1, progress=None, chunk_frames: int = 4096) -> ReasonResult:
+    """Recognise the activities of one recording.
+
+    ``frames_csv`` and ``facts`` are optional output paths written during the
+    same pass; each appears only when the whole run succeeds. ``progress`` is
+    called with the number of frames done so far, now and then.
+    """
+    rules = model.rules
+    rec = open_recording(path, allow_truncated=allow_truncated, skip_bad_frames=skip_bad_frames,
+                         chunk_frames=chunk_frames)
+    header = rec.header
+    engine = AttributeEngine(header, rules.thresholds)
+    H = len(header.hands)
+    acc = {k: [] for k in ("t", "line", "hand", "both", "in_hand", "acted")}
+    truth_q: deque = deque()
+    truth_all: list = []
+    has_truth = [False]
+    names = model.classes + [None]
+    sink = _FramesCsv(frames_csv, header, model.classes) if frames_csv else None
+    done = [0]
+
+    def chunks():
+        for c in rec.chunks():
+            truth_q.append(c.truth)
+            yield c
+
+    pairs = onset_pairs(rules, model.classes)
+    max_back = max(1, int(round(rules.thresholds["onset_max_back"] * header.rate_hz)))
+    floor = rules.thresholds["onset_floor"]
+
+    def refined():
+        """Chunks with their labels, each held back until the onsets after it are known."""
+        pending: deque = deque()
+        for a in compute_attributes(header, chunks(), rules.thresholds, engine):
+            hc, bc = model.label_codes(a)
+            pending.append((a, hc, bc))
+            tail = sum(len(p[0]) for p in pending) - len(a)
+            codes = np.concatenate([p[1] for p in pending])
+            speed = np.concatenate([p[0].speed for p in pending])
+            for h in range(H):
+                refine_onsets(codes[:, h], speed[:, h], pairs, floor, max_back, start=tail)
+            pos = 0
+            for p in pending:
+                p[1][:] = codes[pos:pos + len(p[0])]
+                pos += len(p[0])
+            while len(pending) > 1 and sum(len(p[0]) for p in list(pending)[1:]) >= max_back:
+                yield pending.popleft()
+        while pending:
+            yield pending.popleft()
+
+    def labelled():
+        for a, hc, bc in refined():
+            tr = truth_q.popleft()
+            if any(x is not None for x in tr):
+                has_truth[0] = True
+            truth_all.extend(tr)
+            acc["t"].append(a.t)
+            acc["line"].append(a.line)
+            acc["hand"].append(hc.astype(np.int16))
+            acc["both"].append(bc)
+            acc["in_hand"].append(a.in_hand.astype(np.int16))
+            acc["acted"].append(a.acted_on.astype(np.int16))
+            if sink is not None:
+                sink.write(a, hc, bc)
+            done[0] += len(a)
+            if progress is not None:
+                progress(done[0])
+            yield a, hc, bc
+
+    result_box: dict = {}
+
+    class _LazySegments:
+        def __iter__(self):
+            return iter(result_box["result"].segments)
+
+    def finish() -> ReasonResult:
+        cat = {k: (np.concatenate(v) if v else None) for k, v in acc.items()}
+        n = 0 if cat["t"] is None else len(cat["t"])
+        t = cat["t"] if n else np.zeros(0)
+        hand = cat["hand"] if n else np.zeros((0, H), np.int16)
+        both = cat["both"] if n else np.zeros(0, np.int16)
+        ih = cat["in_hand"] if n else np.zeros((0, H), np.int16)
+        ao = cat["acted"] if n else np.zeros((0, H), np.int16)
+        segs = build_segments(t, hand, both, ih, ao, model.classes, header.hands,
+                              tuple(o.id for o in header.objects), min_frames)
+        truth = None
+        if has_truth[0]:
+            truth = {ch: [(tr or {}).get(ch) for tr in truth_all]
+                     for ch in ("left", "right", "both")}
+        res = ReasonResult(header, rec.report, model.classes, t,
+                           cat["line"] if n else np.zeros(0, np.int64), hand, both, ih, ao, segs,
+                           list(engine.snaps), truth, str(path))
+        result_box["result"] = res
+        return res
+
+    try:
+        if facts:
+            from .facts import write_facts
+            pending: deque = deque()
+
+            def attrs_iter():
+                for a, hc, bc in labelled():
+                    pending.append({
+                        **{h: [names[c] for c in hc[:, k].tolist()] for k, h in enumerate(header.hands)},
+                        "both": [names[c] for c in bc.tolist()]})
+                    yield a
+                finish()
+
+            write_facts(facts, header, attrs_iter(), _Zipper(pending), _LazySegments(),
+                        rec_id or Path(str(path)).name.split(".")[0])
+            result = result_box.get("result") or finish()
+        else:
+            for _ in labelled():
+                pass
+            result = finish()
+        if sink is not None:
+            sink.w.commit()
+            sink = None
+    finally:
+        if sink is not None:
+            sink.w.abort()
+    return result
+
+
+class _Zipper:
+    """Labels of each attribute chunk, handed over as the facts writer asks for them."""
+
+    def __init__(self, pending: deque):
+        self.pending = pending
+
+    def __iter__(self):
+        return self
+
+    def __next__(self):
+        if not self.pending:
+            raise StopIteration
+        return self.pending.popleft()

@@ -1,0 +1,582 @@
+"""The ``vrdemo`` command: reason over recordings, evaluate, train, check, query, simulate.
+
+Each subcommand is a function ``cmd_<name>(args) -> int`` doing the work;
+:func:`main` only parses options and turns the project's errors into one
+line on stderr and exit status 2.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+__all__ = ["main", "build_parser"]
+
+EXIT_OK, EXIT_DIFFER, EXIT_BAD_INPUT = 0, 1, 2
+
+
+class UsageError(ValueError):
+    """A command-line problem that argparse cannot see."""
+
+
+def _known_errors():
+    from vrdemo.reasoner.model import ModelError
+    from vrdemo.reasoner.rules import RulesError
+    errors = [UsageError, ModelError, RulesError]
+    for mod, name in (("vrdemo.reasoner.recording", "RecordingError"),
+                      ("vrdemo.reasoner.table", "TableError"),
+                      ("vrdemo.reasoner.facts", "FactsError"),
+                      ("vrdemo.reasoner.sparql", "QueryError"),
+                      ("vrdemo.reasoner.taskgraph", "TaskGraphError"),
+                      ("vrdemo.reasoner.owl", "ReasonerUnavailable"),
+                      ("vrdemo.reasoner.owl", "ReasonerError")):
+        try:
+            module = __import__(mod, fromlist=[name])
+            errors.append(getattr(module, name))
+        except (ImportError, AttributeError):
+            pass
+    return tuple(errors)
+
+
+# ---------------------------------------------------------------------------
+# shared helpers
+
+def _rules(args):
+    from vrdemo.reasoner.rules import load_rules
+    return load_rules(args.rules or ())
+
+
+def _model(args, rules=None):
+    from vrdemo.reasoner.model import load_model
+    rules = rules or _rules(args)
+    return load_model(getattr(args, "model", None), rules)
+
+
+def example_path(name: str = "truss_p1") -> Path:
+    from importlib import resources
+    p = Path(str(resources.files("vrdemo.sim"))) / "examples" / f"{name}.jsonl.gz"
+    if not p.exists():
+        raise UsageError(f"no built-in example {name!r} (have: {', '.join(list_examples()) or 'none'})")
+    return p
+
+
+def list_examples() -> list[str]:
+    from importlib import resources
+    d = Path(str(resources.files("vrdemo.sim"))) / "examples"
+    return sorted(p.name[:-len(".jsonl.gz")] for p in d.glob("*.jsonl.gz")) if d.is_dir() else []
+
+
+class _Progress:
+    """Frames done, on stderr, at most twice a second (only on a terminal unless forced)."""
+
+    def __init__(self, label: str, enabled: bool):
+        self.label, self.enabled = label, enabled
+        self.last = 0.0
+        self.t0 = time.monotonic()
+
+    def __call__(self, frames: int):
+        if not self.enabled:
+            return
+        now = time.monotonic()
+        if now - self.last >= 0.5:
+            self.last = now
+            rate = frames / max(now - self.t0, 1e-9)
+            print(f"\r{self.label}: {frames:,} frames ({rate:,.0f}/s)", end="", file=sys.stderr,
+                  flush=True)
+
+    def done(self):
+        if self.enabled and self.last:
+            print(file=sys.stderr)
+
+
+def _want_progress(args) -> bool:
+    return bool(getattr(args, "progress", False)) or sys.stderr.isatty()
+
+
+def _reason_one(args, model, path, **outputs):
+    from vrdemo.reasoner.pipeline import reason
+    prog = _Progress(Path(str(path)).name, _want_progress(args))
+    try:
+        return reason(path, model, allow_truncated=args.allow_truncated,
+                      skip_bad_frames=args.skip_bad_frames, min_frames=args.min_frames,
+                      progress=prog, **outputs)
+    finally:
+        prog.done()
+
+
+def _report_lines(res) -> list[str]:
+    rep = res.report
+    lines = [f"{res.source}: {rep.frames:,} frames labelled"
+             + (f", {len(rep.skipped)} skipped" if rep.skipped else "")
+             + (", last line truncated (ignored)" if rep.truncated else "")]
+    for s in rep.skipped[:10]:
+        lines.append(f"  skipped line {s.line}: {s.reason}")
+    if len(rep.skipped) > 10:
+        lines.append(f"  ... and {len(rep.skipped) - 10} more skipped frames")
+    if rep.unknown_fields:
+        lines.append(f"  warning: unknown fields kept for the user and ignored: "
+                     f"{', '.join(sorted(rep.unknown_fields))}")
+    return lines
+
+
+def timeline_table(res) -> str:
+    """The segments of a result as an aligned text table."""
+    rows = [("channel", "activity", "start s", "end s", "frames", "objects")]
+    for s in res.segments:
+        if s.channel == "both":
+            objs = " + ".join(o for o in s.objects if o)
+        else:
+            parts = []
+            if s.object_in_hand:
+                parts.append(f"holds {s.object_in_hand}")
+            if s.object_acted_on:
+                parts.append(f"at {s.object_acted_on}")
+            objs = ", ".join(parts)
+        rows.append((s.channel, s.activity, f"{s.t_start:.3f}", f"{s.t_end:.3f}", str(s.frames), objs))
+    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
+    out = []
+    for k, r in enumerate(rows):
+        out.append("  ".join(c.ljust(w) if i in (0, 1, 5) else c.rjust(w)
+                             for i, (c, w) in enumerate(zip(r, widths))).rstrip())
+        if k == 0:
+            out.append("  ".join("-" * w for w in widths))
+    return "\n".join(out)
+
+
+def _write_json_atomic(path, obj):
+    from vrdemo.reasoner.pipeline import AtomicWriter
+    w = AtomicWriter(path)
+    try:
+        json.dump(obj, w.f, indent=1)
+        w.f.write("\n")
+        w.commit()
+    except BaseException:
+        w.abort()
+        raise
+
+
+def _check_output(path, exts, what):
+    if path is None:
+        return
+    ext = "".join(Path(path).suffixes[-1:]).lower()
+    if ext not in exts:
+        raise UsageError(f"{path}: {what} must end in {' or '.join(exts)}")
+    parent = Path(path).resolve().parent
+    if not parent.is_dir():
+        raise UsageError(f"{path}: folder {parent} does not exist")
+
+
+# ---------------------------------------------------------------------------
+# reason
+
+def cmd_reason(args) -> int:
+    if args.recording is None and not args.example:
+        raise UsageError("give a recording (or --example NAME for a built-in one)")
+    path = args.recording or example_path(args.example)
+    _check_output(args.frames, [".csv"], "--frames")
+    _check_output(args.segments, [".json"], "--segments")
+    _check_output(args.facts, [".ttl", ".nt"], "--facts")
+    _check_output(args.taskgraph, [".ttl", ".nt", ".graphml", ".dot", ".png"], "--taskgraph")
+    _check_output(args.png, [".png"], "--png")
+    model = _model(args)
+    res = _reason_one(args, model, path, frames_csv=args.frames, facts=args.facts)
+    for line in _report_lines(res):
+        print(line, file=sys.stderr)
+    print(timeline_table(res))
+    if args.segments:
+        from vrdemo.reasoner.segments import segments_to_dicts
+        _write_json_atomic(args.segments, {
+            "recording": str(path), "frames": res.frames,
+            "skipped": [{"line": s.line, "reason": s.reason} for s in res.report.skipped],
+            "truncated": res.report.truncated,
+            "segments": segments_to_dicts(res.segments), "snaps": res.snaps})
+    if args.taskgraph:
+        from vrdemo.reasoner.taskgraph import build_task_graph, write_task_graph
+        G = build_task_graph(res.segments, res.snaps, res.header,
+                             rec_id=Path(str(path)).name.split(".")[0])
+        _atomic_via(args.taskgraph, lambda p: write_task_graph(G, p))
+    if args.png:
+        _timeline_png(res, args.png)
+    return EXIT_OK
+
+
+def _atomic_via(path, write):
+    """Run ``write(tmp)`` then rename ``tmp`` to ``path`` (no partial output on failure)."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.stem}.part{path.suffix}")
+    try:
+        write(str(tmp))
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def _timeline_png(res, path, with_truth=True):
+    from vrdemo.reasoner.plots import plot_timeline
+    rows = []
+    for ch in list(res.header.hands) + ["both"]:
+        if with_truth and res.truth is not None:
+            rows.append((f"{ch} truth", res.truth[ch]))
+        rows.append((f"{ch} predicted" if res.truth is not None else ch, res.labels(ch)))
+    plot_timeline(res.t, rows, path, title=Path(res.source).name)
+
+
+# ---------------------------------------------------------------------------
+# evaluate
+
+def _expand_recordings(paths) -> list[str]:
+    out = []
+    for p in paths:
+        pp = Path(p)
+        if pp.is_dir():
+            out += sorted(str(x) for x in pp.iterdir() if x.name.endswith((".jsonl", ".jsonl.gz")))
+        else:
+            out.append(p)
+    if not out:
+        raise UsageError("no recordings given")
+    return out
+
+
+def cmd_evaluate(args) -> int:
+    from vrdemo.reasoner.evaluate import evaluate_channels
+    model = _model(args)
+    rules = model.rules
+    truth = {"left": [], "right": [], "both": []}
+    pred = {"left": [], "right": [], "both": []}
+    per_rec = []
+    last = None
+    for path in _expand_recordings(args.recordings):
+        res = _reason_one(args, model, path)
+        if res.truth is None:
+            raise UsageError(f"{path}: has no `truth` labels to evaluate against")
+        for line in _report_lines(res):
+            print(line, file=sys.stderr)
+        for ch in truth:
+            tr = [_canon(rules, x) for x in res.truth[ch]]
+            pr = res.labels(ch)
+            truth[ch] += tr
+            pred[ch] += pr
+        per_rec.append(res)
+        last = res
+    report = evaluate_channels(truth, pred, aliases=rules.aliases())
+    if args.json:
+        print(json.dumps(report.to_dict(), indent=1))
+    else:
+        print(report.to_text())
+    if args.png:
+        from vrdemo.reasoner.plots import plot_confusion
+        base = Path(args.png)
+        stem = base.with_suffix("") if base.suffix == ".png" else base
+        plot_confusion(report.confusion, f"{stem}_confusion.png",
+                       title=f"Activities, {len(per_rec)} recording(s): rows in %")
+        _timeline_png(last, f"{stem}_timeline.png")
+        print(f"wrote {stem}_confusion.png and {stem}_timeline.png", file=sys.stderr)
+    return EXIT_OK
+
+
+def _canon(rules, name):
+    if name is None:
+        return None
+    try:
+        return rules.canonical(name)
+    except KeyError:
+        return name
+
+
+# ---------------------------------------------------------------------------
+# train, tree
+
+def cmd_train(args) -> int:
+    from vrdemo.reasoner.model import SampleSet, save_model, train_model
+    rules = _rules(args)
+    samples = SampleSet()
+    frames = 0
+    tables = [p for p in args.inputs if p.lower().endswith((".csv", ".arff", ".csv.gz", ".arff.gz"))]
+    recs = [p for p in args.inputs if p not in tables]
+    if tables:
+        return _train_table(args, rules, tables, recs)
+    from vrdemo.reasoner.attributes import AttributeEngine, compute_attributes
+    from vrdemo.reasoner.recording import open_recording
+    for path in _expand_recordings(recs):
+        rec = open_recording(path, allow_truncated=args.allow_truncated,
+                             skip_bad_frames=args.skip_bad_frames)
+        q = []
+
+        def chunks():
+            for c in rec.chunks():
+                q.append(c.truth)
+                yield c
+
+        n_truth = 0
+        for a in compute_attributes(rec.header, chunks(), rules.thresholds):
+            tr = q.pop(0)
+            n_truth += sum(1 for x in tr if x)
+            samples.add_frames(a, tr, rec.header.hands, lambda n: _canon(rules, n))
+        if n_truth == 0:
+            raise UsageError(f"{path}: has no `truth` labels to learn from")
+        frames += rec.report.frames
+    model = train_model(rules, samples, algorithm=args.algorithm,
+                        info={"recordings": [str(p) for p in recs], "frames": frames})
+    save_model(model, args.output)
+    print(model.to_text())
+    print(f"wrote {args.output} ({frames:,} frames, {args.algorithm})", file=sys.stderr)
+    return EXIT_OK
+
+
+def _train_table(args, rules, tables, recs):
+    """A C4.5 (or CART) tree on a labelled table of attribute values, as Weka's J48 would."""
+    if recs:
+        raise UsageError("give either recordings or tables (CSV/ARFF), not both")
+    from vrdemo.reasoner.c45 import C45
+    from vrdemo.reasoner.table import read_table
+    if len(tables) != 1:
+        raise UsageError("give one table (CSV or ARFF)")
+    attributes, rows, y = read_table(tables[0], class_column=args.class_column)
+    names = {a.name for a in attributes}
+    from vrdemo.reasoner.rules import FEATURES
+    scope = next((s for s, f in FEATURES.items() if set(f) == names), None)
+    if scope is not None and args.output.endswith(".json"):
+        from vrdemo.reasoner.model import SampleSet, save_model, train_model
+        from vrdemo.reasoner.model import _values_to_code
+        ss = SampleSet()
+        order = [a.name for a in attributes]
+        for r, lab in zip(rows, y):
+            vals = dict(zip(order, r))
+            ss.counts[scope][(_values_to_code(scope, vals), _canon(rules, lab))] += 1
+        model = train_model(rules, ss, algorithm=args.algorithm, info={"tables": tables})
+        save_model(model, args.output)
+        print(model.to_text())
+        return EXIT_OK
+    tree = C45().fit(rows, y, attributes)
+    from vrdemo.reasoner.pipeline import AtomicWriter
+    w = AtomicWriter(args.output)
+    try:
+        json.dump({"format": "vrdemo-c45-tree", "version": 1, "tree": tree.to_dict()}, w.f)
+        w.commit()
+    except BaseException:
+        w.abort()
+        raise
+    print(tree.to_text())
+    return EXIT_OK
+
+
+def cmd_tree(args) -> int:
+    model = _model(args)
+    if args.dot:
+        from vrdemo.reasoner.pipeline import AtomicWriter
+        w = AtomicWriter(args.dot)
+        try:
+            w.f.write(model.to_dot())
+            w.commit()
+        except BaseException:
+            w.abort()
+            raise
+    if args.swrl:
+        from vrdemo.reasoner.crosscheck import tree_to_swrl
+        for scope, tree in model.trees.items():
+            if tree is not None:
+                for rule in tree_to_swrl(tree, scope, model.rules):
+                    print(rule)
+        return EXIT_OK
+    print(model.to_text())
+    return EXIT_OK
+
+
+# ---------------------------------------------------------------------------
+# check, query
+
+def cmd_check(args) -> int:
+    from vrdemo.reasoner.crosscheck import run_crosscheck
+    model = _model(args)
+    result = run_crosscheck(model.trees, model.rules, tolerate=args.tolerate)
+    print(json.dumps(result.to_dict(), indent=1) if args.json else result.to_text())
+    return EXIT_OK if result.ok else EXIT_DIFFER
+
+
+def cmd_query(args) -> int:
+    from vrdemo.reasoner.sparql import run_query, shipped_query
+    if args.query_file:
+        try:
+            query = Path(args.query_file).read_text(encoding="utf-8")
+        except OSError as e:
+            raise UsageError(f"{args.query_file}: cannot read ({e.strerror})") from None
+    elif args.query is not None:
+        query = args.query
+        if not any(k in query.upper() for k in ("SELECT", "ASK", "CONSTRUCT", "DESCRIBE")):
+            query = shipped_query(query)
+    else:
+        raise UsageError("give a query, a shipped query's name, or --query-file")
+    source = args.source
+    if source.endswith((".jsonl", ".jsonl.gz")):
+        from vrdemo.reasoner.taskgraph import build_task_graph, task_graph_to_rdf
+        model = _model(args)
+        res = _reason_one(args, model, source)
+        G = build_task_graph(res.segments, res.snaps, res.header,
+                             rec_id=Path(source).name.split(".")[0])
+        source = task_graph_to_rdf(G)
+    bindings = dict(b.split("=", 1) for b in args.bind) if args.bind else None
+    print(run_query(source, query, fmt=args.format, bindings=bindings), end="")
+    return EXIT_OK
+
+
+# ---------------------------------------------------------------------------
+# demo: the built-in example, end to end
+
+def cmd_demo(args) -> int:
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    path = example_path(args.example)
+    model = _model(args)
+    print(f"Reasoning over the built-in example {path.name} ...", file=sys.stderr)
+    res = _reason_one(args, model, path, frames_csv=out / "labels.csv", facts=out / "facts.nt")
+    for line in _report_lines(res):
+        print(line, file=sys.stderr)
+    print(timeline_table(res))
+    from vrdemo.reasoner.segments import segments_to_dicts
+    _write_json_atomic(out / "segments.json", {"recording": str(path),
+                                               "segments": segments_to_dicts(res.segments),
+                                               "snaps": res.snaps})
+    written = ["labels.csv", "facts.nt", "segments.json"]
+    if res.truth is not None:
+        from vrdemo.reasoner.evaluate import evaluate_channels
+        truth = {ch: [_canon(model.rules, x) for x in res.truth[ch]] for ch in res.truth}
+        report = evaluate_channels(truth, {ch: res.labels(ch) for ch in truth},
+                                   aliases=model.rules.aliases())
+        print()
+        print(report.to_text())
+        from vrdemo.reasoner.plots import plot_confusion
+        plot_confusion(report.confusion, out / "confusion.png", title="Built-in example: rows in %")
+        written.append("confusion.png")
+    _timeline_png(res, out / "timeline.png")
+    written.append("timeline.png")
+    try:
+        from vrdemo.reasoner.taskgraph import build_task_graph, write_task_graph
+        G = build_task_graph(res.segments, res.snaps, res.header, rec_id=path.name.split(".")[0])
+        write_task_graph(G, out / "taskgraph.ttl")
+        write_task_graph(G, out / "taskgraph.png")
+        written += ["taskgraph.ttl", "taskgraph.png"]
+    except ImportError:
+        pass
+    print(f"\nwrote {', '.join(written)} to {out}/", file=sys.stderr)
+    return EXIT_OK
+
+
+# ---------------------------------------------------------------------------
+
+def _add_common(p, model=True, reading=True):
+    p.add_argument("--rules", action="append", metavar="DIR",
+                   help="extra rules folder (YAML); may be repeated")
+    if model:
+        p.add_argument("--model", metavar="MODEL.json", help="activity model (default: the packaged one)")
+    if reading:
+        p.add_argument("--allow-truncated", action="store_true",
+                       help="use the frames before a cut-off last line (reported)")
+        p.add_argument("--skip-bad-frames", action="store_true",
+                       help="skip frames that break the format (each counted in the report)")
+        p.add_argument("--min-frames", type=int, default=1, metavar="N",
+                       help="smoothing: merge segments shorter than N frames (default 1: none)")
+        p.add_argument("--progress", action="store_true", help="show progress even when not on a terminal")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="vrdemo", description=__doc__.splitlines()[0])
+    from vrdemo import __version__
+    ap.add_argument("--version", action="version", version=f"vrdemo {__version__}")
+    sub = ap.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+
+    p = sub.add_parser("demo", help="run everything on a built-in example and write the results")
+    p.add_argument("--example", default="truss_p1", help="built-in example (default truss_p1)")
+    p.add_argument("--out", default="vrdemo-demo", help="output folder (default ./vrdemo-demo)")
+    _add_common(p)
+    p.set_defaults(func=cmd_demo)
+
+    p = sub.add_parser("reason", help="recognise the activities of a recording")
+    p.add_argument("recording", nargs="?", help="recording (.jsonl or .jsonl.gz, spec v1)")
+    p.add_argument("--example", help="use a built-in example recording instead")
+    p.add_argument("--frames", metavar="CSV", help="write one row per frame (t,left,right,both,...)")
+    p.add_argument("--segments", metavar="JSON", help="write the segments")
+    p.add_argument("--facts", metavar="TTL|NT", help="write per-frame attributes and segments as RDF")
+    p.add_argument("--taskgraph", metavar="PATH", help="write the task graph (.ttl .graphml .dot .png)")
+    p.add_argument("--png", metavar="PNG", help="write a timeline picture")
+    _add_common(p)
+    p.set_defaults(func=cmd_reason)
+
+    p = sub.add_parser("evaluate", help="compare recognised activities with a recording's truth")
+    p.add_argument("recordings", nargs="+", help="recordings or folders of them")
+    p.add_argument("--json", action="store_true", help="print the report as JSON")
+    p.add_argument("--png", metavar="PREFIX", help="write PREFIX_confusion.png and PREFIX_timeline.png")
+    _add_common(p)
+    p.set_defaults(func=cmd_evaluate)
+
+    p = sub.add_parser("train", help="learn the activity model from labelled recordings or a table")
+    p.add_argument("inputs", nargs="+", help="recordings with truth, or one CSV/ARFF table")
+    p.add_argument("-o", "--output", required=True, help="model file to write (JSON)")
+    p.add_argument("--algorithm", choices=["c45", "cart"], default="c45")
+    p.add_argument("--class", dest="class_column", help="class column of a table (default: last)")
+    _add_common(p, model=False)
+    p.set_defaults(func=cmd_train)
+
+    p = sub.add_parser("tree", help="show or export the activity model's trees")
+    p.add_argument("action", nargs="?", choices=["show"], default="show")
+    p.add_argument("model", nargs="?", help="model file (default: the packaged one)")
+    p.add_argument("--dot", metavar="DOT", help="write the trees as Graphviz DOT")
+    p.add_argument("--swrl", action="store_true", help="print the trees as SWRL rules")
+    _add_common(p, model=False, reading=False)
+    p.set_defaults(func=cmd_tree)
+
+    p = sub.add_parser("check", help="cross-check the tree against the OWL/SWRL definitions")
+    p.add_argument("--tolerate", type=int, default=0, metavar="N",
+                   help="exit 0 when at most N combinations disagree")
+    p.add_argument("--json", action="store_true")
+    _add_common(p, reading=False)
+    p.set_defaults(func=cmd_check)
+
+    p = sub.add_parser("query", help="SPARQL over a task graph or facts (or a recording)")
+    p.add_argument("source", help="RDF file (.ttl .nt) or a recording (reasoned on the fly)")
+    p.add_argument("query", nargs="?", help="SPARQL query text, or the name of a shipped query")
+    p.add_argument("--query-file", metavar="RQ")
+    p.add_argument("--format", choices=["table", "csv", "json"], default="table")
+    p.add_argument("--bind", action="append", metavar="VAR=VALUE", help="bind a query variable")
+    _add_common(p)
+    p.set_defaults(func=cmd_query)
+
+    try:
+        from vrdemo.sim.commands import register
+        register(sub)
+    except ImportError:
+        pass
+    return ap
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if getattr(args, "command", None) == "tree" and getattr(args, "model", None) is None:
+        args.model = None
+    errors = _known_errors()
+    try:
+        return int(args.func(args) or 0)
+    except errors as e:
+        print(f"vrdemo: error: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except FileNotFoundError as e:
+        print(f"vrdemo: error: {e.filename}: no such file", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except IsADirectoryError as e:
+        print(f"vrdemo: error: {e.filename}: is a folder", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except PermissionError as e:
+        print(f"vrdemo: error: {e.filename}: permission denied", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("vrdemo: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
