@@ -24,6 +24,7 @@ import time
 from dataclasses import dataclass, field
 
 from .ontology_gen import activities_graph, class_name, tree_to_swrl, _serialize_xml
+from .model import NO_ACTIVITY
 from .rules import FEATURES, SCOPES, Rules
 
 __all__ = ["Combination", "CrossCheck", "run_crosscheck", "PAIRS"]
@@ -231,12 +232,13 @@ def run_crosscheck(model_trees: dict, rules: Rules, tolerate: int = 0) -> CrossC
         labels, taken = [], []
         for combo in spaces[s]:
             lab = predict([combo[f] for f in FEATURES[s]])
-            labels.append(_canonical(rules, lab))
+            labels.append(None if lab == NO_ACTIVITY else _canonical(rules, lab))
             taken.append(_path_for(paths, combo))
         tree_labels[s], tree_paths[s] = labels, taken
         swrl_rules[s] = tree_to_swrl(tree, s, rules)
         for lab in labels:
-            names[s].setdefault(class_name(s, lab, rules), lab)
+            if lab is not None:
+                names[s].setdefault(class_name(s, lab, rules), lab)
 
     # (b) HermiT over the definitions: one world, one JVM
     world = owl.new_world()
@@ -274,9 +276,11 @@ def run_crosscheck(model_trees: dict, rules: Rules, tolerate: int = 0) -> CrossC
             checks = {"definitions~rules": (d == ((ref,) if ref else ()),
                                             f"OWL definitions give {_or_none(d)}, the rules {ref or 'none'}")}
             if has_tree:
-                checks["tree~swrl"] = (w == (tree,), f"tree says {tree}, its SWRL rules give {_or_none(w)}")
+                said = (tree,) if tree is not None else ()
+                checks["tree~swrl"] = (w == said, f"tree says {tree or 'none'}, its SWRL rules give "
+                                                  f"{_or_none(w)}")
                 if ref is not None:
-                    checks["tree~definitions"] = (d == (tree,), f"tree says {tree}, the definitions "
+                    checks["tree~definitions"] = (d == said, f"tree says {tree or 'none'}, the definitions "
                                                                 f"{_or_none(d)}")
                     checks["definitions~swrl"] = (d == w, f"definitions give {_or_none(d)}, "
                                                           f"the tree's SWRL {_or_none(w)}")

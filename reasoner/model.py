@@ -37,13 +37,20 @@ from .c45 import C45, Attribute
 from .records import Attributes
 from .rules import FEATURES, SCOPES, Rules
 
-__all__ = ["ActivityModel", "train_model", "load_model", "save_model", "ModelError",
+__all__ = ["NO_ACTIVITY", "ActivityModel", "train_model", "load_model", "save_model", "ModelError",
            "SampleSet", "frame_codes", "default_model_path", "ALGORITHMS"]
 
 #: The value of each feature that its bit 1 stands for (see :func:`frame_codes`).
 TRUE_VALUE = {"Moving": "Move", "ObjectInHand": "Something", "ObjectActedOn": "Something",
               "HandState": "Close", "ObjectDistance": "close", "CollideFlag": "True",
               "ConnectFlag": "True"}
+
+
+#: The class a tree learns for frames where the truth names no activity: for
+#: two hands, frames where both hold parts but do nothing together (table 4
+#: defines no activity for, say, one hand carrying while the other holds).
+#: Compiled tables turn it into "no activity" (None).
+NO_ACTIVITY = "NoActivity"
 
 
 class ModelError(ValueError):
@@ -87,7 +94,15 @@ class SampleSet:
     """Weighted training samples: counts of (attribute code, activity) per scope."""
     counts: dict = field(default_factory=lambda: {s: Counter() for s in SCOPES})
 
-    def add_frames(self, attrs: Attributes, truth: list, hands: tuple[str, ...], canonical):
+    def add_frames(self, attrs: Attributes, truth: list, hands: tuple[str, ...], canonical,
+                   no_activity: bool = False):
+        """Count each labelled frame's (attribute code, activity).
+
+        With ``no_activity``, frames where both hands hold parts but the
+        truth names no two-hand activity are learnt as :data:`NO_ACTIVITY`;
+        otherwise they are not samples at all (the paper's table 4 only
+        speaks of frames with a two-hand activity).
+        """
         hand, both = frame_codes(attrs)
         hl, bl = hand.tolist(), both.tolist()
         for k, tr in enumerate(truth):
@@ -97,9 +112,12 @@ class SampleSet:
                 lab = tr.get(name)
                 if lab:
                     self.counts["hand"][(hl[k][h], canonical(lab))] += 1
-            lab = tr.get("both")
-            if lab and bl[k] >= 0:
-                self.counts["both"][(bl[k], canonical(lab))] += 1
+            if bl[k] >= 0 and "both" in tr:
+                lab = tr["both"]
+                if lab:
+                    self.counts["both"][(bl[k], canonical(lab))] += 1
+                elif no_activity:
+                    self.counts["both"][(bl[k], NO_ACTIVITY)] += 1
 
     def add_rules(self, rules: Rules, weight: float):
         for scope in SCOPES:
@@ -182,7 +200,8 @@ class ActivityModel:
             table = []
             for code in range(1 << len(feats)):
                 vals = _bits_to_values(scope, code, rules)
-                table.append(tree.predict_one([vals[f] for f in feats]) if tree else None)
+                lab = tree.predict_one([vals[f] for f in feats]) if tree else None
+                table.append(None if lab == NO_ACTIVITY else lab)
             self.tables[scope] = table
         names: dict[str, None] = {}
         for scope in SCOPES:

@@ -7,8 +7,6 @@ import os
 import random
 import shutil
 import subprocess
-import time
-import timeit
 from collections import Counter
 from pathlib import Path as FsPath
 
@@ -228,13 +226,12 @@ def test_compile_agrees_with_predict():
     assert "if " in f.__source__
 
 
-def test_compiled_is_fast():
+def test_compiled_is_plain_python():
+    # its speed is measured in benchmarks/ (compiled tree against scikit-learn)
     model = fit("weather.nominal.arff")
     f = model.compile()
-    row = ["rainy", "mild", "high", "FALSE"]
-    per_call = min(timeit.repeat(lambda: f(row), number=20000, repeat=5)) / 20000
-    assert f(row) == "yes"
-    assert per_call < 2e-6  # typically ~0.15 us (the lambda adds most of it)
+    assert f(["rainy", "mild", "high", "FALSE"]) == "yes"
+    assert "import" not in f.__source__
 
 
 def test_to_dict_round_trip():
@@ -326,19 +323,18 @@ def test_dot_parses_with_graphviz():
                    capture_output=True)
 
 
-def test_fit_speed():
+def test_fit_weighted_grid_and_iris():
+    # speed is measured in benchmarks/; here only that these fits finish and are usable
     rnd = random.Random(3)
     atts = [Attribute(f"a{i}", "nominal", tuple(f"v{j}" for j in range(k))) for i, k in enumerate((3, 3, 4, 6))]
     rows = [list(c) for c in itertools.product(*[a.values for a in atts])]
     y = [("on" if (r[0] == "v0") ^ (r[3] in ("v1", "v2")) ^ (rnd.random() < 0.1) else "off") for r in rows]
     w = [float(rnd.randint(1, 50)) for _ in rows]
-    t = time.perf_counter()
-    C45().fit(rows, y, atts, weights=w)
-    assert time.perf_counter() - t < 0.25
+    tree = C45().fit(rows, y, atts, weights=w)
+    assert set(tree.predict(rows)) <= {"on", "off"}
     atts, rows, y, classes = load("iris.arff")
-    t = time.perf_counter()
-    C45().fit(rows, y, atts, classes=classes)
-    assert time.perf_counter() - t < 0.5
+    tree = C45().fit(rows, y, atts, classes=classes)
+    assert sum(p == t for p, t in zip(tree.predict(rows), y)) / len(y) > 0.95
 
 
 def test_default_class_order_and_errors():

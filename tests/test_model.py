@@ -95,3 +95,23 @@ def test_dot_export_has_both_steps():
     dot = train_model(RULES).to_dot()
     assert dot.startswith("digraph") and "cluster_hand" in dot and "cluster_both" in dot
     assert dot.count("{") == dot.count("}")
+
+
+def test_no_activity_frames_can_be_learnt():
+    # both hands hold parts, one carries (Move, far, no contact): the truth names no two-hand activity
+    n = 40
+    both = {"valid": np.ones(n, bool), "moving": np.ones(n, bool), "close": np.zeros(n, bool),
+            "collide": np.zeros(n, bool), "connect": np.zeros(n, bool)}
+    a = attrs([1] * n, [0] * n, [-1] * n, [1] * n, both)
+    truth = [{"left": "PutSomethingSomewhere", "both": None}] * n
+    far_move = {"Moving": "Move", "ObjectDistance": "far", "CollideFlag": "False", "ConnectFlag": "False"}
+    plain = SampleSet()
+    plain.add_frames(a, truth, ("left",), RULES.canonical)
+    assert plain.total("both") == 0
+    learnt = SampleSet()
+    learnt.add_frames(a, truth, ("left",), RULES.canonical, no_activity=True)
+    m = train_model(RULES, learnt)
+    assert m.classify("both", far_move) is None
+    assert "NoActivity" not in m.classes
+    # the rules' own two-hand activities are still there
+    assert m.classify("both", dict(far_move, ObjectDistance="close")) == "Approach"

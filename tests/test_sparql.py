@@ -96,12 +96,10 @@ def test_chain_of_3000_steps_no_recursion_error(tmp_path):
     p = tmp_path / "chain.ttl"
     write_task_graph(build_task_graph(segs, [], rec_id="chain"), p)
     first, last = f"<{D}chain/step/0>", f"<{D}chain/step/2999>"
-    t0 = time.perf_counter()
     assert rows(p, f"SELECT (COUNT(*) AS ?n) {{ {first} vr:next+ ?b }}") == [["2999"]]
     assert rows(p, f"SELECT (COUNT(*) AS ?n) {{ {last} vr:dependsOn+ ?b }}") == [["2999"]]
     assert run_query(p, r"ASK { data:chain\/step\/0 vr:next+ data:chain\/step\/2999 }") == "true\n"
     assert len(rows(p, shipped_query("steps_depending_on"), bindings={"step": "data:chain/step/2999"})) == 2999
-    assert time.perf_counter() - t0 < 10      # bound-start paths: milliseconds each
 
 
 @pytest.mark.parametrize("query, word", [

@@ -315,7 +315,8 @@ def cmd_train(args) -> int:
         for a in compute_attributes(rec.header, chunks(), rules.thresholds):
             tr = q.pop(0)
             n_truth += sum(1 for x in tr if x)
-            samples.add_frames(a, tr, rec.header.hands, lambda n: _canon(rules, n))
+            samples.add_frames(a, tr, rec.header.hands, lambda n: _canon(rules, n),
+                               no_activity=args.learn_no_activity)
         if n_truth == 0:
             raise UsageError(f"{path}: has no `truth` labels to learn from")
         frames += rec.report.frames
@@ -518,6 +519,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True, help="model file to write (JSON)")
     p.add_argument("--algorithm", choices=["c45", "cart"], default="c45")
     p.add_argument("--class", dest="class_column", help="class column of a table (default: last)")
+    p.add_argument("--learn-no-activity", action="store_true",
+                   help="learn frames where both hands hold parts but truth names no two-hand "
+                        "activity as a class of their own (NoActivity)")
     _add_common(p, model=False)
     p.set_defaults(func=cmd_train)
 
