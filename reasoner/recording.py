@@ -742,7 +742,7 @@ class _FrameReader:
                     self.bad(b.lines[i], e.field, e.reason)
                 elif not t[i] > self.last_t:
                     keep[i] = False
-                    self.bad(b.lines[i], "t", f"not strictly increasing ({t[i]!r} after {self.last_t!r})")
+                    self.bad(b.lines[i], "t", f"not strictly increasing ({float(t[i])!r} after {float(self.last_t)!r})")
                 elif not self.started and mask is not None and not mask[i].all():
                     keep[i] = False
                     missing = [self.names.obj_ids[k] for k in np.flatnonzero(~mask[i])]

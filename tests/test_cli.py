@@ -1,0 +1,136 @@
+"""The command line, called as main([...])."""
+import csv
+import gzip
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from vrdemo.cli import main
+
+EXAMPLES = Path(__file__).parent.parent / "sim" / "examples"
+EX = str(EXAMPLES / "truss_p1.jsonl.gz")
+
+
+def lines_of(path):
+    with gzip.open(path, "rt", encoding="utf-8") as f:
+        return f.read().splitlines()
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_reason_prints_a_timeline_and_writes_outputs(tmp_path, capsys):
+    frames, segs = tmp_path / "labels.csv", tmp_path / "segments.json"
+    code, out, err = run(capsys, "reason", EX, "--frames", str(frames), "--segments", str(segs))
+    assert code == 0
+    assert "Reach" in out and "PinInHole" in out and "holds" in out
+    rows = list(csv.reader(frames.open()))
+    assert rows[0][:4] == ["t", "left", "right", "both"]
+    n = len(lines_of(EX)) - 1
+    assert len(rows) - 1 == n                     # every frame labelled
+    assert {r[1] for r in rows[1:]} >= {"Reach", "Take", "Idle"}
+    d = json.loads(segs.read_text())
+    assert d["frames"] == n and d["segments"][0]["channel"] in ("left", "right", "both")
+    assert sum(s["frames"] for s in d["segments"] if s["channel"] == "left") == n
+
+
+def test_reason_writes_facts_and_task_graph(tmp_path, capsys):
+    facts, tg = tmp_path / "f.nt", tmp_path / "task.ttl"
+    code, _, _ = run(capsys, "reason", EX, "--facts", str(facts), "--taskgraph", str(tg))
+    assert code == 0 and facts.stat().st_size > 0 and tg.stat().st_size > 0
+    code, out, _ = run(capsys, "query", str(tg), "connectors_joined", "--format", "csv")
+    assert code == 0 and out.count("\n") >= 2
+
+
+BAD = {
+    "not json": lambda L: L[:3] + ["{this is not json"] + L[4:],
+    "nan": lambda L: L[:3] + [L[3].replace('"t":', '"t": NaN, "x":', 1)] + L[4:],
+    "time back": lambda L: L[:3] + [L[5]] + L[4:],
+    "binary": lambda L: L[:3] + ["\x00\x01\x02garbage"] + L[4:],
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_input_is_one_line_exit_2_and_no_output(tmp_path, capsys, case):
+    rec = tmp_path / "bad.jsonl"
+    rec.write_text("\n".join(BAD[case](lines_of(EX))) + "\n")
+    out = tmp_path / "labels.csv"
+    code, stdout, err = run(capsys, "reason", str(rec), "--frames", str(out))
+    assert code == 2
+    line = "line 5" if case == "time back" else "line 4"   # the frame after the jump goes back
+    assert err.count("\n") == 1 and line in err and "Traceback" not in err
+    assert not out.exists() and sorted(p.name for p in tmp_path.iterdir()) == ["bad.jsonl"]
+
+
+def test_skip_bad_frames_and_allow_truncated_are_counted(tmp_path, capsys):
+    L = lines_of(EX)
+    rec = tmp_path / "r.jsonl"
+    rec.write_text("\n".join(L[:3] + ["{oops"] + L[4:]) + '\n{"t": 99, "ha')
+    code, _, err = run(capsys, "reason", str(rec))
+    assert code == 2 and "line 4" in err
+    code, _, err = run(capsys, "reason", str(rec), "--skip-bad-frames", "--allow-truncated")
+    assert code == 0
+    assert "1 skipped" in err and "truncated" in err and "skipped line 4" in err
+
+
+def test_missing_file_and_bad_output_name(tmp_path, capsys):
+    code, _, err = run(capsys, "reason", str(tmp_path / "nope.jsonl"))
+    assert code == 2 and "nope.jsonl" in err and err.count("\n") == 1
+    code, _, err = run(capsys, "reason", EX, "--frames", str(tmp_path / "x.txt"))
+    assert code == 2 and "--frames" in err
+
+
+def test_evaluate_prints_table_5_and_pictures(tmp_path, capsys):
+    prefix = tmp_path / "eval"
+    code, out, _ = run(capsys, "evaluate", EX, str(EXAMPLES / "truss_p2.jsonl.gz"), "--png", str(prefix))
+    assert code == 0
+    assert "a = Reach, b = Grasp" in out and "F1@50" in out and "Precision" in out
+    for name in ("eval_confusion.png", "eval_timeline.png"):
+        assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    code, out, _ = run(capsys, "evaluate", EX, "--json")
+    assert code == 0 and "confusion" in json.loads(out)
+
+
+def test_train_then_show_and_reason_with_the_model(tmp_path, capsys):
+    model = tmp_path / "m.json"
+    code, out, _ = run(capsys, "train", EX, "-o", str(model))
+    assert code == 0 and "Number of Leaves" in out
+    code, out, _ = run(capsys, "tree", "show", str(model))
+    assert code == 0 and "Step 1" in out and "Size of the tree" in out
+    dot = tmp_path / "t.dot"
+    code, _, _ = run(capsys, "tree", "--dot", str(dot))
+    assert code == 0 and dot.read_text().startswith("digraph")
+    code, out, _ = run(capsys, "reason", EX, "--model", str(model))
+    assert code == 0 and "Reach" in out
+    code, _, _ = run(capsys, "train", EX, "-o", str(tmp_path / "cart.json"), "--algorithm", "cart")
+    assert code == 0
+
+
+def test_train_on_a_csv_table_of_attribute_values(tmp_path, capsys):
+    t = tmp_path / "samples.csv"
+    t.write_text("Moving,ObjectInHand,ObjectActedOn,HandState,activity\n"
+                 + "Move,Null,Something,Open,Reach\n" * 5 + "NotMove,Something,Null,Close,Grasp\n" * 5)
+    code, out, _ = run(capsys, "train", str(t), "-o", str(tmp_path / "m.json"))
+    assert code == 0 and "Reach" in out and "Take" in out
+
+
+def test_demo_writes_everything(tmp_path, capsys):
+    code, out, err = run(capsys, "demo", "--out", str(tmp_path / "d"))
+    assert code == 0
+    names = {p.name for p in (tmp_path / "d").iterdir()}
+    assert {"labels.csv", "segments.json", "facts.nt", "timeline.png", "confusion.png",
+            "taskgraph.ttl", "taskgraph.png"} <= names
+    assert "average correct rate" in out
+
+
+@pytest.mark.java
+@pytest.mark.skipif(shutil.which("java") is None, reason="needs Java")
+def test_check_agrees(capsys):
+    code, out, _ = run(capsys, "check", "--json")
+    d = json.loads(out)
+    assert code == 0 and d["ok"] is True
