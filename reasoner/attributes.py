@@ -469,22 +469,41 @@ def _hysteresis(on, off, prev: bool):
 
 
 def _acted_on(dist, approach, held, th, prev: int):
-    """Vectorised ObjectActedOn of one hand over n frames (see the module docstring)."""
+    """ObjectActedOn of one hand over n frames.
+
+    The candidate of a frame is the nearest object within ``acted_on_radius``
+    that the hand approaches faster than ``approach_speed`` (never its own
+    object). The object acted on stays the same while the empty hand keeps
+    within ``acted_on_hold`` of it without moving away faster than
+    ``recede_speed`` -- unless a nearer candidate appears; otherwise it is
+    the frame's candidate (or none). Candidates are found with numpy; the
+    short scan that keeps the object is the same as the streaming form's.
+    """
     n, O = dist.shape
-    idx = np.arange(n)
+    out = np.full(n, -1, np.int32)
+    if O == 0 or n == 0:
+        return out
     obj = np.arange(O)
     ok = (dist < th["acted_on_radius"]) & (approach > th["approach_speed"]) & (obj != held[:, None])
     masked = np.where(ok, dist, np.inf)
-    cand = np.argmin(masked, axis=1) if O else np.zeros(n, int)
-    cand = np.where(ok.any(axis=1), cand, -1) if O else np.full(n, -1)
-    lc = np.maximum.accumulate(np.where(cand >= 0, idx, -1))
-    ff = np.where(lc >= 0, cand[np.maximum(lc, 0)], prev)
-    safe = np.maximum(ff, 0)
-    keep = ((ff >= 0) & (ff != held) & (dist[idx, safe] < th["acted_on_hold"])
-            & (approach[idx, safe] > -th["approach_speed"])) if O else np.zeros(n, bool)
-    brk = (cand < 0) & ~keep
-    lb = np.maximum(np.maximum.accumulate(np.where(brk, idx, -2)), -2)
-    return np.where(cand >= 0, cand, np.where((ff >= 0) & (lb < lc), ff, -1))
+    cand = np.where(ok.any(axis=1), np.argmin(masked, axis=1), -1)
+    hold, recede = th["acted_on_hold"], -th["recede_speed"]
+    cur = prev
+    if cur < 0 and not (cand >= 0).any():
+        return out
+    cl, hl = cand.tolist(), held.tolist()
+    for k in range(n):
+        c = cl[k]
+        if cur >= 0 and hl[k] < 0:
+            dc = dist[k, cur]
+            if dc < hold and approach[k, cur] > recede:
+                if c >= 0 and c != cur and dist[k, c] < dc:
+                    cur = c
+                out[k] = cur
+                continue
+        cur = c
+        out[k] = cur
+    return out
 
 
 def _batch_chunk(engine: AttributeEngine, tl: _HandTimeline, c: Chunk, half_w: float):
@@ -669,16 +688,16 @@ class StreamingAttributes:
             else:
                 e.moving[h] = speed[h] > th["speed_on"] or angular[h] > th["angular_on"]
             row, apr = dl[h], al[h]
-            best, best_d = -1, math.inf
+            c, best_d = -1, math.inf
             for o, d in enumerate(row):
                 if (d < th["acted_on_radius"] and d < best_d and apr[o] > th["approach_speed"]
                         and o != held[h]):
-                    best, best_d = o, d
-            if best < 0:
-                cur = e.acted[h]
-                if (cur >= 0 and cur != held[h] and row[cur] < th["acted_on_hold"]
-                        and apr[cur] > -th["approach_speed"]):
-                    best = cur
+                    c, best_d = o, d
+            cur = e.acted[h]
+            best = c
+            if (cur >= 0 and held[h] < 0 and row[cur] < th["acted_on_hold"]
+                    and apr[cur] > -th["recede_speed"]):
+                best = c if (c >= 0 and c != cur and row[c] < row[cur]) else cur
             e.acted[h] = best
             out.in_hand[0, h] = held[h]
             out.moving[0, h] = e.moving[h]

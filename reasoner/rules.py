@@ -34,7 +34,7 @@ FEATURES = {
 }
 REQUIRED_THRESHOLDS = (
     "speed_window", "speed_on", "speed_off", "angular_on", "angular_off",
-    "acted_on_radius", "approach_speed", "acted_on_hold", "grasp_radius",
+    "acted_on_radius", "approach_speed", "acted_on_hold", "recede_speed", "grasp_radius",
     "alpha", "epsilon_d", "epsilon_cos", "contact_margin", "onset_floor", "onset_max_back",
 )
 

@@ -20,6 +20,7 @@ thresholds:
   acted_on_radius: 0.60   # m from the hand to the object's box
   approach_speed: 0.02    # m/s the distance must shrink by for the hand to be approaching
   acted_on_hold: 0.30     # m: a hand that has approached an object and stays this close keeps acting on it
+  recede_speed: 0.05      # m/s: ... unless it moves away from it faster than this
   # ObjectInHand when a recording has no `held` field (spec): the nearest
   # object within this distance of the hand, when the grip closes.
   grasp_radius: 0.06      # m from the hand to the object's box
@@ -48,8 +49,9 @@ attributes:
     values: [Something, Null]
     computed: >-
       the nearest object within acted_on_radius that the hand approaches
-      faster than approach_speed, kept while the hand stays within
-      acted_on_hold of it; never the object in the hand
+      faster than approach_speed, kept while the empty hand stays within
+      acted_on_hold of it and does not move away faster than recede_speed;
+      never the object in the hand
   - name: HandState
     scope: [hand]
     values: [Open, Close]
