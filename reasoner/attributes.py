@@ -33,7 +33,8 @@ import numpy as np
 from .geometry import quat_normalise, quat_rotate, rotation_chord
 from .records import Attributes, Chunk, Header
 
-__all__ = ["compute_attributes", "StreamingAttributes", "FrameInput", "AttributeEngine"]
+__all__ = ["compute_attributes", "StreamingAttributes", "FrameInput", "FrameAttributes",
+           "AttributeEngine", "stack_frames"]
 
 
 @dataclass
@@ -101,7 +102,7 @@ def _object_axes(q):
 
 
 def _object_frames(obj_pos, obj_quat):
-    """Stacked object axes ``M`` (..., 3O, 3) and offsets ``B = A_o c_o`` (..., 3O, 1).
+    """Stacked object axes ``M`` (..., 3O, 3), offsets ``B = A_o c_o`` (..., 3O, 1), axes ``A``.
 
     A point ``p`` in object ``o``'s own frame is ``A_o p - A_o c_o``: one
     matrix product for every object at once. numpy's ``matmul`` gives the
@@ -111,7 +112,7 @@ def _object_frames(obj_pos, obj_quat):
     B = np.matmul(A, obj_pos[..., None])                          # (..., O, 3, 1)
     lead = obj_pos.shape[:-2]
     O = obj_pos.shape[-2]
-    return A.reshape(lead + (3 * O, 3)), B.reshape(lead + (3 * O, 1))
+    return A.reshape(lead + (3 * O, 3)), B.reshape(lead + (3 * O, 1)), A
 
 
 def _hand_object(hand_pos, vel, M, B, half):
@@ -136,19 +137,27 @@ def _hand_object(hand_pos, vel, M, B, half):
     return dist, approach
 
 
-def _connectors_world(obj_pos, obj_quat, members, geo):
-    """World centres, forward and up axes of all connectors of ``members``: (n, C, 3) each."""
+def _connectors_world(obj_pos, axes, members, geo):
+    """World centres, forward and up axes of all connectors of ``members``: (n, C, 3) each.
+
+    ``axes`` (n, O, 3, 3) are the objects' own axes in world (rows, see
+    :func:`_object_axes`): a local vector ``v`` is ``v @ A`` in world. One
+    stacked matmul per object, which rounds the same for one frame or many.
+    """
     ps, fs, us = [], [], []
     for o in members:
-        cp, cf, cu = geo.conn[o]
-        if len(cp) == 0:
+        L = geo.conn_stack[o]                        # (3C, 3): positions, forwards, ups
+        if L is None:
             continue
-        q = obj_quat[:, o, None, :]
-        ps.append(obj_pos[:, o, None, :] + quat_rotate(q, cp[None]))
-        fs.append(quat_rotate(q, cf[None]))
-        us.append(quat_rotate(q, cu[None]))
+        C = len(L) // 3
+        W = np.matmul(L, axes[:, o])                 # (n, 3C, 3)
+        ps.append(obj_pos[:, o, None, :] + W[:, :C])
+        fs.append(W[:, C:2 * C])
+        us.append(W[:, 2 * C:])
     if not ps:
         return None
+    if len(ps) == 1:
+        return ps[0], fs[0], us[0]
     return np.concatenate(ps, 1), np.concatenate(fs, 1), np.concatenate(us, 1)
 
 
@@ -156,14 +165,14 @@ def _unit_dot(a, b):
     return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
 
 
-def _pair_kernel(obj_pos, obj_quat, ma, mb, ha, hb, geo, th, need_connect, need_collide):
+def _pair_kernel(obj_pos, obj_quat, axes, ma, mb, ha, hb, geo, th, need_connect, need_collide):
     """Two-hand geometry for frames whose held assemblies are ``ma`` and ``mb``.
 
     Returns distance (n,), connect (n,) or None, collide (n,) or None.
     """
     n = obj_pos.shape[0]
-    ca = _connectors_world(obj_pos, obj_quat, ma, geo)
-    cb = _connectors_world(obj_pos, obj_quat, mb, geo)
+    ca = _connectors_world(obj_pos, axes, ma, geo)
+    cb = _connectors_world(obj_pos, axes, mb, geo)
     connect = None
     if ca is not None and cb is not None:
         pa, fa, ua = ca[0][:, :, None, :], ca[1][:, :, None, :], ca[2][:, :, None, :]
@@ -238,6 +247,7 @@ class _Geometry:
                               np.array([c.up for c in cs], float).reshape(-1, 3)))
             for j, c in enumerate(cs):
                 self.conn_index[f"{o.id}.{c.id}"] = (i, j)
+        self.conn_stack = [np.concatenate(c) if len(c[0]) else None for c in self.conn]
 
 
 class _Assemblies:
@@ -341,7 +351,7 @@ def _alloc(n, H):
         collide=np.zeros(n, bool), connect=np.zeros(n, bool), distance=np.full(n, np.nan))
 
 
-def _fill_pairs(engine, out, rows, keys, obj_pos, obj_quat, contacts, connectable):
+def _fill_pairs(engine, out, rows, keys, obj_pos, obj_quat, axes, contacts, connectable):
     """Two-hand attributes for the frames ``rows`` (indices into out and the pose arrays)."""
     th, geo = engine.th, engine.geo
     groups: dict = {}
@@ -351,8 +361,8 @@ def _fill_pairs(engine, out, rows, keys, obj_pos, obj_quat, contacts, connectabl
         idx = np.asarray(idx)
         need_connect = any(connectable[i] is None for i in idx)
         need_collide = any(contacts[i] is None for i in idx)
-        distance, conn, coll = _pair_kernel(obj_pos[idx], obj_quat[idx], ma, mb, ha, hb, geo, th,
-                                            need_connect, need_collide)
+        distance, conn, coll = _pair_kernel(obj_pos[idx], obj_quat[idx], axes[idx], ma, mb, ha, hb,
+                                            geo, th, need_connect, need_collide)
         out.both_valid[idx] = True
         out.distance[idx] = distance
         out.close[idx] = distance < th["alpha"]
@@ -515,7 +525,7 @@ def _batch_chunk(engine: AttributeEngine, tl: _HandTimeline, c: Chunk, half_w: f
     quarter = half_w * 0.5
     span_ok = (t - tl.t[lo] >= quarter) & (tl.t[hi] - t >= quarter)
     speed, angular, vel = _window_speeds(tl.T, tl.P, tl.Q, lo, k, hi, span_ok)
-    M, B = _object_frames(c.obj_pos, c.obj_quat)
+    M, B, A = _object_frames(c.obj_pos, c.obj_quat)
     dist, approach = _hand_object(c.hand_pos, vel, M, B, engine.geo.half)
     dist, approach = np.swapaxes(dist, 1, 2), np.swapaxes(approach, 1, 2)   # (n, H, O)
     out = _alloc(n, H)
@@ -561,7 +571,7 @@ def _batch_chunk(engine: AttributeEngine, tl: _HandTimeline, c: Chunk, half_w: f
                     keys.append(key)
                     rows.append(k)
     if rows:
-        _fill_pairs(engine, out, rows, keys, c.obj_pos, c.obj_quat, c.contacts, c.connectable)
+        _fill_pairs(engine, out, rows, keys, c.obj_pos, c.obj_quat, A, c.contacts, c.connectable)
     engine.frame_index += n
     return out
 
@@ -574,8 +584,9 @@ class StreamingAttributes:
 
     A frame's attributes are known once a frame more than ``speed_window / 2``
     seconds later has arrived (or at :meth:`flush`), and are identical to
-    what :func:`compute_attributes` gives for the same recording. Each is a
-    one-frame :class:`~.records.Attributes`.
+    what :func:`compute_attributes` gives for the same recording (each a
+    :class:`FrameAttributes`; :func:`stack_frames` turns a list of them into
+    :class:`~.records.Attributes`).
     """
 
     def __init__(self, header: Header, thresholds: dict):
@@ -593,7 +604,7 @@ class StreamingAttributes:
         self._pose_key = None
         self._frames = None
 
-    def push(self, frame: FrameInput) -> list[Attributes]:
+    def push(self, frame: FrameInput) -> list["FrameAttributes"]:
         raw = frame.hand_quat.tolist()
         if self._last_raw is not None:
             for h, (a, b) in enumerate(zip(self._last_raw, raw)):
@@ -614,7 +625,7 @@ class StreamingAttributes:
             out.append(self._emit(*self.pending.popleft()))
         return out
 
-    def flush(self) -> list[Attributes]:
+    def flush(self) -> list["FrameAttributes"]:
         out = []
         while self.pending:
             out.append(self._emit(*self.pending.popleft()))
@@ -663,25 +674,22 @@ class StreamingAttributes:
             angular.append(2.0 * sqrt(cx * cx + cy * cy + cz * cz + cw * cw) * inv)
         return speed, angular, vel
 
-    def _emit(self, f: FrameInput, entry) -> Attributes:
+    def _emit(self, f: FrameInput, entry) -> "FrameAttributes":
         e, th, H = self.engine, self.engine.th, self.engine.H
         speed, angular, vel = self._speeds(entry)
-        key = (f.obj_pos, f.obj_quat)
-        if (self._pose_key is None or not (self._pose_key[0] is key[0] or np.array_equal(
-                self._pose_key[0], key[0])) or not (self._pose_key[1] is key[1] or
-                                                    np.array_equal(self._pose_key[1], key[1]))):
+        key = self._pose_key
+        if (key is None or not (key[0] is f.obj_pos or np.array_equal(key[0], f.obj_pos))
+                or not (key[1] is f.obj_quat or np.array_equal(key[1], f.obj_quat))):
             self._frames = _object_frames(f.obj_pos, f.obj_quat)
-            self._pose_key = key
-        M, B = self._frames
+            self._pose_key = (f.obj_pos, f.obj_quat)
+        M, B, A = self._frames
         dist, approach = _hand_object(f.hand_pos, np.array(vel), M, B, e.geo.half)
         dist, approach = dist.T, approach.T                      # (H, O)
         held = e.derive_held(f.grip, f.held, dist)
         dl, al = dist.tolist(), approach.tolist()
-        out = _alloc(1, H)
-        out.line[0] = f.line
-        out.t[0] = f.t
-        out.speed[0] = speed
-        out.angular[0] = angular
+        radius, appr, hold = th["acted_on_radius"], th["approach_speed"], th["acted_on_hold"]
+        recede = -th["recede_speed"]
+        acted = []
         for h in range(H):
             if e.moving[h]:
                 e.moving[h] = speed[h] > th["speed_off"] or angular[h] > th["angular_off"]
@@ -689,26 +697,62 @@ class StreamingAttributes:
                 e.moving[h] = speed[h] > th["speed_on"] or angular[h] > th["angular_on"]
             row, apr = dl[h], al[h]
             c, best_d = -1, math.inf
+            mine = held[h]
             for o, d in enumerate(row):
-                if (d < th["acted_on_radius"] and d < best_d and apr[o] > th["approach_speed"]
-                        and o != held[h]):
+                if d < radius and d < best_d and apr[o] > appr and o != mine:
                     c, best_d = o, d
             cur = e.acted[h]
             best = c
-            if (cur >= 0 and held[h] < 0 and row[cur] < th["acted_on_hold"]
-                    and apr[cur] > -th["recede_speed"]):
+            if cur >= 0 and mine < 0 and row[cur] < hold and apr[cur] > recede:
                 best = c if (c >= 0 and c != cur and row[c] < row[cur]) else cur
             e.acted[h] = best
-            out.in_hand[0, h] = held[h]
-            out.moving[0, h] = e.moving[h]
-            out.acted_on[0, h] = best
-            out.closed[0, h] = bool(f.grip[h])
-        out.both_moving[0] = any(e.moving)
+            acted.append(best)
+        moving = tuple(e.moving)
+        fa = FrameAttributes(f.line, f.t, moving, tuple(held), tuple(acted),
+                             tuple(bool(g) for g in f.grip), tuple(speed), tuple(angular),
+                             False, any(moving))
         pk = e.pair_key(held)
         if pk is not None:
-            _fill_pairs(e, out, [0], [pk], f.obj_pos[None], f.obj_quat[None], [f.contacts],
-                        [f.connectable])
+            one = _alloc(1, H)
+            _fill_pairs(e, one, [0], [pk], f.obj_pos[None], f.obj_quat[None], A[None],
+                        [f.contacts], [f.connectable])
+            fa.both_valid, fa.close = True, bool(one.close[0])
+            fa.collide, fa.connect = bool(one.collide[0]), bool(one.connect[0])
+            fa.distance = float(one.distance[0])
         if f.events:
             e.apply_events(f.t, e.frame_index, f.events)
         e.frame_index += 1
-        return out
+        return fa
+
+
+@dataclass(slots=True)
+class FrameAttributes:
+    """The attributes of one frame, as the streaming form gives them (plain Python values)."""
+    line: int
+    t: float
+    moving: tuple
+    in_hand: tuple
+    acted_on: tuple
+    closed: tuple
+    speed: tuple
+    angular: tuple
+    both_valid: bool = False
+    both_moving: bool = False
+    close: bool = False
+    collide: bool = False
+    connect: bool = False
+    distance: float = math.nan
+
+
+def stack_frames(frames: list[FrameAttributes]) -> Attributes:
+    """One :class:`~.records.Attributes` of the given frames (to compare with the batch form)."""
+    n = len(frames)
+    H = len(frames[0].moving) if n else 0
+    out = _alloc(n, H)
+    for k, f in enumerate(frames):
+        out.line[k], out.t[k] = f.line, f.t
+        out.moving[k], out.in_hand[k], out.acted_on[k] = f.moving, f.in_hand, f.acted_on
+        out.closed[k], out.speed[k], out.angular[k] = f.closed, f.speed, f.angular
+        out.both_valid[k], out.both_moving[k], out.close[k] = f.both_valid, f.both_moving, f.close
+        out.collide[k], out.connect[k], out.distance[k] = f.collide, f.connect, f.distance
+    return out

@@ -53,16 +53,15 @@ class OnlineRecogniser:
         self.held: deque = deque()        # frames waiting for their onset decision
 
     def _codes(self, a):
-        H = len(self.header.hands)
-        mv, ih, ao, cl = a.moving[0].tolist(), a.in_hand[0].tolist(), a.acted_on[0].tolist(), a.closed[0].tolist()
-        hc = [self.hand_table[(mv[h] << 3) | ((ih[h] >= 0) << 2) | ((ao[h] >= 0) << 1) | cl[h]]
-              for h in range(H)]
-        if a.both_valid[0]:
-            bc = self.both_table[(bool(a.both_moving[0]) << 3) | (bool(a.close[0]) << 2)
-                                 | (bool(a.collide[0]) << 1) | bool(a.connect[0])]
+        mv, ih, ao, cl = a.moving, a.in_hand, a.acted_on, a.closed
+        ht = self.hand_table
+        hc = [ht[(mv[h] << 3) | ((ih[h] >= 0) << 2) | ((ao[h] >= 0) << 1) | cl[h]]
+              for h in range(len(mv))]
+        if a.both_valid:
+            bc = self.both_table[(a.both_moving << 3) | (a.close << 2) | (a.collide << 1) | a.connect]
         else:
             bc = -1
-        return hc, bc, ih, ao, a.speed[0].tolist()
+        return hc, bc, ih, ao, a.speed
 
     def _finish(self, item, hc) -> tuple[FrameLabels, list[Segment]]:
         line, t, _, bc, ih, ao = item
@@ -76,7 +75,7 @@ class OnlineRecogniser:
         outs = []
         for a in attrs:
             hc, bc, ih, ao, sp = self._codes(a)
-            self.held.append((int(a.line[0]), float(a.t[0]), hc, bc, ih, ao))
+            self.held.append((a.line, a.t, hc, bc, ih, ao))
             outs.append([d.push(c, v) for d, c, v in zip(self.delays, hc, sp)])
         final = [[] for _ in self.delays]
         for o in outs:

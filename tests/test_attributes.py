@@ -2,7 +2,8 @@ import numpy as np
 import pytest
 
 from builders import chunk_from_arrays, header_record, split_chunk, yaw_quat
-from vrdemo.reasoner.attributes import FrameInput, StreamingAttributes, compute_attributes
+from vrdemo.reasoner.attributes import (FrameInput, StreamingAttributes, compute_attributes,
+                                        stack_frames)
 from vrdemo.reasoner.rules import load_rules
 
 TH = load_rules().thresholds
@@ -36,9 +37,10 @@ def streaming(c, header=None):
                                  c.obj_pos[i], c.obj_quat[i], c.held[i], c.contacts[i],
                                  c.connectable[i], tuple(c.events[i]), int(c.line[i])))
     out += s.flush()
+    a = stack_frames(out)
     keys = ["moving", "in_hand", "acted_on", "closed", "speed", "angular", "both_valid",
             "both_moving", "close", "collide", "connect", "distance", "t", "line"]
-    return {k: np.concatenate([getattr(p, k) for p in out]) for k in keys}
+    return {k: getattr(a, k) for k in keys}
 
 
 def min_jerk(p0, p1, n):
