@@ -101,6 +101,27 @@ def _object_axes(q):
     return out
 
 
+def _object_axes_changed(q):
+    """:func:`_object_axes` of (n, O, 4) poses, computed only where a pose changed.
+
+    Objects mostly lie still (and recordings carry their last pose forward),
+    so most rows repeat the row before; the same function computes the rest,
+    so the result is the same as computing every row.
+    """
+    n, O = q.shape[:2]
+    if n < 2:
+        return _object_axes(q)
+    new = np.ones((n, O), bool)
+    new[1:] = (q[1:] != q[:-1]).any(axis=-1)
+    flat = new.reshape(-1)
+    src = np.flatnonzero(flat)
+    axes = _object_axes(q.reshape(-1, 4)[src])
+    idx = np.where(new, np.arange(n)[:, None], 0)
+    last = np.maximum.accumulate(idx, axis=0)              # frame of the latest change per object
+    pos = np.cumsum(flat) - 1                              # row of each change in ``axes``
+    return axes[pos[(last * O + np.arange(O)).reshape(-1)]].reshape(n, O, 3, 3)
+
+
 def _object_frames(obj_pos, obj_quat):
     """Stacked object axes ``M`` (..., 3O, 3), offsets ``B = A_o c_o`` (..., 3O, 1), axes ``A``.
 
@@ -108,7 +129,7 @@ def _object_frames(obj_pos, obj_quat):
     matrix product for every object at once. numpy's ``matmul`` gives the
     same bits for one frame and for a stack of frames (a test checks it).
     """
-    A = _object_axes(obj_quat)                                    # (..., O, 3, 3)
+    A = _object_axes_changed(obj_quat) if obj_quat.ndim == 3 else _object_axes(obj_quat)
     B = np.matmul(A, obj_pos[..., None])                          # (..., O, 3, 1)
     lead = obj_pos.shape[:-2]
     O = obj_pos.shape[-2]
@@ -255,6 +276,7 @@ class _Assemblies:
 
     def __init__(self, n: int):
         self.parent = list(range(n))
+        self._members: dict[int, tuple[int, ...]] = {}
 
     def find(self, i: int) -> int:
         p = self.parent
@@ -267,13 +289,18 @@ class _Assemblies:
         ra, rb = self.find(a), self.find(b)
         if ra != rb:
             self.parent[max(ra, rb)] = min(ra, rb)
+            self._members.clear()
 
     def members(self, i: int) -> tuple[int, ...]:
         r = self.find(i)
-        return tuple(j for j in range(len(self.parent)) if self.find(j) == r)
+        m = self._members.get(r)
+        if m is None:
+            m = self._members[r] = tuple(j for j in range(len(self.parent)) if self.find(j) == r)
+        return m
 
     def reset(self):
         self.parent = list(range(len(self.parent)))
+        self._members.clear()
 
 
 class AttributeEngine:

@@ -22,22 +22,21 @@ class UsageError(ValueError):
     """A command-line problem that argparse cannot see."""
 
 
+_ERRORS = (("vrdemo.reasoner.model", "ModelError"), ("vrdemo.reasoner.rules", "RulesError"),
+           ("vrdemo.reasoner.recording", "RecordingError"), ("vrdemo.reasoner.table", "TableError"),
+           ("vrdemo.reasoner.facts", "FactsError"), ("vrdemo.reasoner.sparql", "QueryError"),
+           ("vrdemo.reasoner.taskgraph", "TaskGraphError"),
+           ("vrdemo.reasoner.owl", "ReasonerUnavailable"), ("vrdemo.reasoner.owl", "ReasonerError"),
+           ("vrdemo.sim.scene", "SceneError"))
+
+
 def _known_errors():
-    from vrdemo.reasoner.model import ModelError
-    from vrdemo.reasoner.rules import RulesError
-    errors = [UsageError, ModelError, RulesError]
-    for mod, name in (("vrdemo.reasoner.recording", "RecordingError"),
-                      ("vrdemo.reasoner.table", "TableError"),
-                      ("vrdemo.reasoner.facts", "FactsError"),
-                      ("vrdemo.reasoner.sparql", "QueryError"),
-                      ("vrdemo.reasoner.taskgraph", "TaskGraphError"),
-                      ("vrdemo.reasoner.owl", "ReasonerUnavailable"),
-                      ("vrdemo.reasoner.owl", "ReasonerError")):
-        try:
-            module = __import__(mod, fromlist=[name])
+    """The project's error classes, from the modules that are loaded (nothing imported here)."""
+    errors = [UsageError]
+    for mod, name in _ERRORS:
+        module = sys.modules.get(mod)
+        if module is not None and hasattr(module, name):
             errors.append(getattr(module, name))
-        except (ImportError, AttributeError):
-            pass
     return tuple(errors)
 
 
@@ -551,23 +550,18 @@ def build_parser() -> argparse.ArgumentParser:
 
     try:
         from vrdemo.sim.commands import register
-        register(sub)
-    except ImportError:
+    except ImportError:        # the simulator needs pybullet; the reasoner does not
         pass
+    else:
+        register(sub)
     return ap
 
 
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    if getattr(args, "command", None) == "tree" and getattr(args, "model", None) is None:
-        args.model = None
-    errors = _known_errors()
     try:
         return int(args.func(args) or 0)
-    except errors as e:
-        print(f"vrdemo: error: {e}", file=sys.stderr)
-        return EXIT_BAD_INPUT
     except FileNotFoundError as e:
         print(f"vrdemo: error: {e.filename}: no such file", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -576,6 +570,11 @@ def main(argv=None) -> int:
         return EXIT_BAD_INPUT
     except PermissionError as e:
         print(f"vrdemo: error: {e.filename}: permission denied", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except Exception as e:              # the project's own errors: one line, exit 2
+        if not isinstance(e, _known_errors()):
+            raise
+        print(f"vrdemo: error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("vrdemo: interrupted", file=sys.stderr)
