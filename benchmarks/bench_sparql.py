@@ -103,9 +103,13 @@ def run(quick: bool, seed: int = 0):
     budget = 5.0 if quick else 15.0
     limit = 10.0 if quick else 60.0
     mid = f"data:bench/step/{n_steps // 2}"
-    jobs = [(q, shipped_query(q), None) for q in shipped_queries()]
-    jobs.append(("steps_depending_on, ?step bound (middle step)", shipped_query("steps_depending_on"),
-                 {"step": mid}))
+    first = "data:bench/step/0"
+    # steps_depending_on needs ?step bound (unbound it would list every pair of
+    # dependent steps): ask for the middle step and for the first (the worst case)
+    jobs = [(q, shipped_query(q), {"step": mid} if q == "steps_depending_on" else None)
+            for q in shipped_queries()]
+    jobs.append(("steps_depending_on, ?step = first step", shipped_query("steps_depending_on"),
+                 {"step": first}))
     rows = []
     for name, text, bind in jobs:
         def ox_fn(text=text, bind=bind):

@@ -295,6 +295,10 @@ def run_query(source, query: str, fmt: str = "table", bindings: Mapping[str, obj
     if fmt not in ("table", "csv", "json"):
         raise QueryError(f"unknown output format {fmt!r} (use table, csv or json)")
     declared = check_query(query)
+    for var in _required(query):
+        if not bindings or not any(k.lstrip("?$") == var for k in bindings):
+            raise QueryError(f"this query needs ?{var} bound (vrdemo query ... --bind {var}=IRI, "
+                             f"or bindings={{'{var}': ...}})")
     store = load_store(source)
     defaults = {p: ns for p, ns in DEFAULT_PREFIXES.items() if p not in declared}
     prefixes = {**DEFAULT_PREFIXES, **declared}
@@ -305,7 +309,7 @@ def run_query(source, query: str, fmt: str = "table", bindings: Mapping[str, obj
         result = store.query(query, prefixes=defaults, substitutions=subs)
     except SyntaxError as e:
         raise QueryError(_syntax_message(str(e))) from None
-    except OSError as e:
+    except (OSError, RuntimeError, ValueError) as e:
         raise QueryError(f"query failed: {str(e).splitlines()[0]}") from None
     if isinstance(result, ox.QueryBoolean):
         if fmt == "table":
@@ -321,6 +325,16 @@ def run_query(source, query: str, fmt: str = "table", bindings: Mapping[str, obj
 
 
 _RESULTS = {"csv": ox.QueryResultsFormat.CSV, "json": ox.QueryResultsFormat.JSON}
+
+
+def _required(query: str) -> list[str]:
+    """Variables a query declares it needs bound, in ``# requires: ?a ?b`` comment lines."""
+    out = []
+    for line in query.splitlines():
+        line = line.strip()
+        if line.startswith("#") and line[1:].strip().lower().startswith("requires:"):
+            out += [v.lstrip("?$") for v in line.split(":", 1)[1].split()]
+    return out
 
 
 def _syntax_message(msg: str) -> str:

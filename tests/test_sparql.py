@@ -64,14 +64,15 @@ def test_time_per_activity(graph):
                    "Approach": (1, 0.4), "PinInHole": (1, 0.4), "Release": (1, 0.4)}
 
 
-def test_steps_depending_on_unbound_and_bound(graph):
+def test_steps_depending_on_needs_its_step_and_finds_dependents(graph):
     q = shipped_query("steps_depending_on")
-    everything = rows(graph, q)
-    assert len(everything) == 35
-    bound = rows(graph, q, bindings={"step": "data:demo/step/6"})
-    assert [r[1] for r in bound] == [step(i) for i in range(6)]
-    assert rows(graph, q, bindings={"step": f"<{step(2)}>"}) == [[step(2), step(1), "Reach"]]
-    assert bound == [r for r in everything if r[0] == step(6)]
+    with pytest.raises(QueryError, match=r"needs \?step bound"):
+        rows(graph, q)
+    # step 6 depends on steps 0..5 (see the fixture), so it is among their dependents
+    for i in range(6):
+        assert step(6) in [r[1] for r in rows(graph, q, bindings={"step": step(i)})]
+    assert step(2) in [r[1] for r in rows(graph, q, bindings={"step": f"<{step(1)}>"})]
+    assert step(2) not in [r[1] for r in rows(graph, q, bindings={"step": step(3)})]
 
 
 def test_table_output_aligned_and_shortened(graph):
@@ -99,7 +100,7 @@ def test_chain_of_3000_steps_no_recursion_error(tmp_path):
     assert rows(p, f"SELECT (COUNT(*) AS ?n) {{ {first} vr:next+ ?b }}") == [["2999"]]
     assert rows(p, f"SELECT (COUNT(*) AS ?n) {{ {last} vr:dependsOn+ ?b }}") == [["2999"]]
     assert run_query(p, r"ASK { data:chain\/step\/0 vr:next+ data:chain\/step\/2999 }") == "true\n"
-    assert len(rows(p, shipped_query("steps_depending_on"), bindings={"step": "data:chain/step/2999"})) == 2999
+    assert len(rows(p, shipped_query("steps_depending_on"), bindings={"step": "data:chain/step/0"})) == 2999
 
 
 @pytest.mark.parametrize("query, word", [
