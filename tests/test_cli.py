@@ -134,3 +134,13 @@ def test_check_agrees(capsys):
     code, out, _ = run(capsys, "check", "--json")
     d = json.loads(out)
     assert code == 0 and d["ok"] is True
+
+
+def test_taskgraph_merges_demonstrations(tmp_path, capsys):
+    out = tmp_path / "merged.graphml"
+    code, stdout, _ = run(capsys, "taskgraph", EX, str(EXAMPLES / "truss_p2.jsonl.gz"), "-o", str(out))
+    assert code == 0 and "from 2 demonstration(s)" in stdout
+    import networkx as nx
+    G = nx.read_graphml(out)
+    assert G.number_of_nodes() > 5
+    assert max(int(d.get("demonstrations", 1)) for _, d in G.nodes(data=True)) == 2

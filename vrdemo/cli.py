@@ -423,6 +423,25 @@ def cmd_query(args) -> int:
     return EXIT_OK
 
 
+def cmd_taskgraph(args) -> int:
+    """One task graph from several demonstrations of the same task."""
+    from vrdemo.reasoner.taskgraph import build_task_graph, merge_task_graphs, write_task_graph
+    _check_output(args.output, [".ttl", ".nt", ".graphml", ".dot", ".png"], "-o")
+    model = _model(args)
+    graphs = []
+    for path in _expand_recordings(args.recordings):
+        res = _reason_one(args, model, path)
+        for line in _report_lines(res):
+            print(line, file=sys.stderr)
+        graphs.append(build_task_graph(res.segments, res.snaps, res.header,
+                                       rec_id=Path(str(path)).name.split(".")[0]))
+    G = graphs[0] if len(graphs) == 1 else merge_task_graphs(graphs)
+    _atomic_via(args.output, lambda p: write_task_graph(G, p))
+    print(f"{G.number_of_nodes()} steps, {G.number_of_edges()} order/dependency edges "
+          f"from {len(graphs)} demonstration(s) -> {args.output}")
+    return EXIT_OK
+
+
 # ---------------------------------------------------------------------------
 # demo: the built-in example, end to end
 
@@ -538,6 +557,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true")
     _add_common(p, reading=False)
     p.set_defaults(func=cmd_check)
+
+    p = sub.add_parser("taskgraph", help="one task graph from several demonstrations (merged)")
+    p.add_argument("recordings", nargs="+", help="recordings of the same task, or folders of them")
+    p.add_argument("-o", "--output", required=True, help="task graph (.ttl .nt .graphml .dot .png)")
+    _add_common(p)
+    p.set_defaults(func=cmd_taskgraph)
 
     p = sub.add_parser("query", help="SPARQL over a task graph or facts (or a recording)")
     p.add_argument("source", help="RDF file (.ttl .nt) or a recording (reasoned on the fly)")
