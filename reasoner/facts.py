@@ -27,12 +27,12 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from typing import Iterable, Mapping
 from urllib.parse import quote
 
 from rdflib import RDF, RDFS, XSD
 
+from .atomic import atomic_write
 from .namespace import BASE, DATA, VR
 from .records import Attributes, Header, Segment
 
@@ -226,20 +226,9 @@ def write_facts(path, header: Header, attributes_iter: Iterable[Attributes],
     39
     """
     kind = _format_of(path, fmt)
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".facts-", suffix=".part", dir=folder)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n", buffering=1 << 20) as out:
-            n = _write(out, _Syntax(kind == "ttl"), header, attributes_iter, labels_iter,
-                       segments, rec_id)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    with atomic_write(path, "w", newline="\n", buffering=1 << 20) as out:
+        n = _write(out, _Syntax(kind == "ttl"), header, attributes_iter, labels_iter,
+                   segments, rec_id)
     return n
 
 
@@ -342,7 +331,7 @@ def _write(out, syn: _Syntax, header: Header, attributes_iter, labels_iter, segm
         def integer(i):
             return f'"{i}"^^{_XSD_INTEGER}'
     del dt, it
-    obj_iri_l = obj_iri
+
 
     label_chunks = iter(labels_iter) if labels_iter is not None else None
     i0 = 0

@@ -22,10 +22,8 @@ whole recording one numpy take.
 """
 from __future__ import annotations
 
-import itertools
 import json
 import os
-import tempfile
 from collections import Counter
 from dataclasses import dataclass, field
 from importlib import resources
@@ -33,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .atomic import atomic_write
 from .c45 import C45, Attribute
 from .records import Attributes
 from .rules import FEATURES, SCOPES, Rules
@@ -322,16 +321,8 @@ def save_model(model: ActivityModel, path: str | os.PathLike) -> None:
     """Write the model as JSON (temporary file, then rename)."""
     path = Path(path)
     data = json.dumps(model.to_dict(), indent=1, sort_keys=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".",
-                               prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(data + "\n")
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with atomic_write(path) as f:
+        f.write(data + "\n")
 
 
 class _TableTree:

@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Iterable, Sequence
 
 import owlready2
-from owlready2 import Imp, Thing, World
+from owlready2 import Imp, World
 
 from .namespace import ACTIVITIES_IRI, BASE, ONTOLOGY_IRI, TREE_RULES_IRI
 from .ontology_gen import (ACTIVITIES_OWL, CORE_OWL, attribute_property, ontology_dir,

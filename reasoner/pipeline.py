@@ -7,14 +7,13 @@ frame) are kept, to build the segments at the end.
 from __future__ import annotations
 
 import csv
-import os
-import tempfile
 from collections import deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from .atomic import AtomicFile
 from .attributes import AttributeEngine, compute_attributes
 from .model import ActivityModel
 from .onsets import onset_pairs, refine_onsets
@@ -22,7 +21,7 @@ from .recording import open_recording
 from .records import Header, ReadReport, Segment
 from .segments import build_segments
 
-__all__ = ["ReasonResult", "reason", "AtomicWriter", "FRAME_COLUMNS"]
+__all__ = ["ReasonResult", "reason", "FRAME_COLUMNS"]
 
 
 @dataclass
@@ -57,28 +56,6 @@ class ReasonResult:
         return [names[c] for c in codes.tolist()]
 
 
-class AtomicWriter:
-    """A text file written under a temporary name and renamed into place on success."""
-
-    def __init__(self, path: str | os.PathLike):
-        self.path = os.fspath(path)
-        folder = os.path.dirname(os.path.abspath(self.path))
-        fd, self.tmp = tempfile.mkstemp(prefix="." + os.path.basename(self.path) + ".",
-                                        suffix=".part", dir=folder)
-        self.f = os.fdopen(fd, "w", encoding="utf-8", newline="", buffering=1 << 20)
-
-    def commit(self):
-        self.f.close()
-        os.replace(self.tmp, self.path)
-
-    def abort(self):
-        try:
-            self.f.close()
-        finally:
-            if os.path.exists(self.tmp):
-                os.unlink(self.tmp)
-
-
 FRAME_COLUMNS = ["t", "left", "right", "both", "line"]
 
 
@@ -97,7 +74,7 @@ def _fmt_float(x: float) -> str:
 
 class _FramesCsv:
     def __init__(self, path, header: Header, classes):
-        self.w = AtomicWriter(path)
+        self.w = AtomicFile(path, "w", newline="", buffering=1 << 20)
         self.header = header
         self.names = list(classes) + [""]
         self.ids = [o.id for o in header.objects] + [""]

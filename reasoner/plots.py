@@ -10,13 +10,12 @@ partial file nor a temporary one, and an older file at the path survives.
 """
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 from typing import Mapping, Sequence
 
 import numpy as np
 
+from .atomic import atomic_write
 from .evaluate import ACTIVITY_ORDER, Confusion, display_name, order_labels, segments_of
 
 __all__ = ["plot_confusion", "plot_timeline", "activity_colors", "save_figure"]
@@ -63,19 +62,8 @@ def save_figure(fig, path, fmt: str | None = None) -> Path:
     """
     path = Path(path)
     fmt = fmt or _check_format(fig, path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fig.savefig(fh, format=fmt, bbox_inches="tight")
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+    with atomic_write(path, "wb") as fh:
+        fig.savefig(fh, format=fmt, bbox_inches="tight")
     return path
 
 

@@ -27,7 +27,6 @@ field in Python, which gives the precise message.
 """
 from __future__ import annotations
 
-import gzip
 import itertools
 import json
 import math

@@ -26,7 +26,7 @@ import json
 import os
 import re
 from collections import defaultdict
-from typing import Iterable, Sequence
+from typing import Sequence
 
 import networkx as nx
 

@@ -262,7 +262,7 @@ def _outward(c, part) -> np.ndarray:
 
 
 def _join(plan: _Plan, A: str, B: str, bring: str, onto: str):
-    rng, sc, thr = plan.rng, plan.scene, plan.thr
+    rng, sc = plan.rng, plan.scene
     xo, xc = bring.split(".")
     yo, yc = onto.split(".")
     cx, cy = plan.spec[xo].connector(xc), plan.spec[yo].connector(yc)

@@ -12,13 +12,12 @@ from __future__ import annotations
 import gzip
 import json
 import math
-import os
-import tempfile
 from pathlib import Path
 from typing import Iterable
 
 import numpy as np
 
+from ..reasoner.atomic import atomic_write
 from .scene import Scene
 
 __all__ = ["header_for", "write_recording", "to_unity_vec", "to_unity_quat"]
@@ -115,18 +114,6 @@ def write_recording(path, header: dict, frames: Iterable[dict], *, precision: in
             gz.write(data)
         data = buf.getvalue()
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    with atomic_write(path, "wb") as fh:
+        fh.write(data)
     return path

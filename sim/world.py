@@ -19,7 +19,7 @@ from pybullet_utils.bullet_client import BulletClient
 
 from .demonstrator import Demo
 from .kinematic import WorldState, connectable_of, frame_dict, grasp_target
-from .poses import compose, frame_quat, inverse, relative
+from .poses import compose, frame_quat, relative
 from .scene import Scene
 from .snap import plan_snaps
 

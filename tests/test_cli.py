@@ -144,3 +144,26 @@ def test_taskgraph_merges_demonstrations(tmp_path, capsys):
     G = nx.read_graphml(out)
     assert G.number_of_nodes() > 5
     assert max(int(d.get("demonstrations", 1)) for _, d in G.nodes(data=True)) == 2
+
+
+def test_atomic_outputs_follow_the_umask_and_vanish_on_failure(tmp_path):
+    import os
+    import stat
+    from vrdemo.reasoner.atomic import atomic_path, atomic_write
+    p = tmp_path / "a.txt"
+    with atomic_write(p) as f:
+        f.write("x")
+    assert stat.S_IMODE(p.stat().st_mode) == 0o666 & ~_umask()
+    with pytest.raises(ZeroDivisionError):
+        with atomic_path(tmp_path / "b.dot") as tmp:
+            assert tmp.endswith(".dot")
+            open(tmp, "w").write("partial")
+            1 / 0
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["a.txt"]
+
+
+def _umask():
+    import os
+    m = os.umask(0)
+    os.umask(m)
+    return m

@@ -130,7 +130,8 @@ def test_failure_while_writing_keeps_old_file_and_removes_temp(tmp_path, monkeyp
     def broken_replace(src, dst):
         raise OSError("disk full")
 
-    monkeypatch.setattr(plots.os, "replace", broken_replace)
+    from vrdemo.reasoner import atomic
+    monkeypatch.setattr(atomic.os, "replace", broken_replace)
     with pytest.raises(OSError, match="disk full"):
         plot_confusion(_confusion(), target)
     assert target.read_bytes() == b"old"

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import time
 from pathlib import Path
@@ -146,15 +145,10 @@ def timeline_table(res) -> str:
 
 
 def _write_json_atomic(path, obj):
-    from vrdemo.reasoner.pipeline import AtomicWriter
-    w = AtomicWriter(path)
-    try:
-        json.dump(obj, w.f, indent=1)
-        w.f.write("\n")
-        w.commit()
-    except BaseException:
-        w.abort()
-        raise
+    from vrdemo.reasoner.atomic import atomic_write
+    with atomic_write(path) as f:
+        json.dump(obj, f, indent=1)
+        f.write("\n")
 
 
 def _check_output(path, exts, what):
@@ -203,15 +197,10 @@ def cmd_reason(args) -> int:
 
 
 def _atomic_via(path, write):
-    """Run ``write(tmp)`` then rename ``tmp`` to ``path`` (no partial output on failure)."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.stem}.part{path.suffix}")
-    try:
-        write(str(tmp))
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    """Run ``write(tmp)`` and rename ``tmp`` to ``path`` (no partial output on failure)."""
+    from vrdemo.reasoner.atomic import atomic_path
+    with atomic_path(path) as tmp:
+        write(tmp)
 
 
 def _timeline_png(res, path, with_truth=True):
@@ -298,7 +287,7 @@ def cmd_train(args) -> int:
     recs = [p for p in args.inputs if p not in tables]
     if tables:
         return _train_table(args, rules, tables, recs)
-    from vrdemo.reasoner.attributes import AttributeEngine, compute_attributes
+    from vrdemo.reasoner.attributes import compute_attributes
     from vrdemo.reasoner.recording import open_recording
     for path in _expand_recordings(recs):
         rec = open_recording(path, allow_truncated=args.allow_truncated,
@@ -352,14 +341,9 @@ def _train_table(args, rules, tables, recs):
         print(model.to_text())
         return EXIT_OK
     tree = C45().fit(rows, y, attributes)
-    from vrdemo.reasoner.pipeline import AtomicWriter
-    w = AtomicWriter(args.output)
-    try:
-        json.dump({"format": "vrdemo-c45-tree", "version": 1, "tree": tree.to_dict()}, w.f)
-        w.commit()
-    except BaseException:
-        w.abort()
-        raise
+    from vrdemo.reasoner.atomic import atomic_write
+    with atomic_write(args.output) as f:
+        json.dump({"format": "vrdemo-c45-tree", "version": 1, "tree": tree.to_dict()}, f)
     print(tree.to_text())
     return EXIT_OK
 
@@ -367,14 +351,9 @@ def _train_table(args, rules, tables, recs):
 def cmd_tree(args) -> int:
     model = _model(args)
     if args.dot:
-        from vrdemo.reasoner.pipeline import AtomicWriter
-        w = AtomicWriter(args.dot)
-        try:
-            w.f.write(model.to_dot())
-            w.commit()
-        except BaseException:
-            w.abort()
-            raise
+        from vrdemo.reasoner.atomic import atomic_write
+        with atomic_write(args.dot) as f:
+            f.write(model.to_dot())
     if args.swrl:
         from vrdemo.reasoner.crosscheck import tree_to_swrl
         for scope, tree in model.trees.items():
