@@ -740,7 +740,7 @@ class StreamingAttributes:
                              False, any(moving))
         pk = e.pair_key(held)
         if pk is not None:
-            one = _alloc(1, H)
+            one = _PairOut()
             _fill_pairs(e, one, [0], [pk], f.obj_pos[None], f.obj_quat[None], A[None],
                         [f.contacts], [f.connectable])
             fa.both_valid, fa.close = True, bool(one.close[0])
@@ -750,6 +750,18 @@ class StreamingAttributes:
             e.apply_events(f.t, e.frame_index, f.events)
         e.frame_index += 1
         return fa
+
+
+class _PairOut:
+    """The two-hand fields of one frame, for :func:`_fill_pairs` in the streaming form."""
+    __slots__ = ("both_valid", "distance", "close", "connect", "collide")
+
+    def __init__(self):
+        self.both_valid = np.zeros(1, bool)
+        self.distance = np.full(1, np.nan)
+        self.close = np.zeros(1, bool)
+        self.connect = np.zeros(1, bool)
+        self.collide = np.zeros(1, bool)
 
 
 @dataclass(slots=True)
