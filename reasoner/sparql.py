@@ -217,28 +217,57 @@ def _to_term(value, prefixes):
     raise QueryError(f"cannot bind a {type(value).__name__} ({value!r})")
 
 
+class _Shortener:
+    """Terms as table cells: IRIs with the longest matching prefix, literals plain.
+
+    Results of long task graphs repeat the same few namespaces thousands of
+    times, so the prefix found for an IRI's namespace part is remembered.
+    """
+
+    def __init__(self, prefixes: Mapping[str, str]):
+        self.by_len = sorted(prefixes.items(), key=lambda kv: -len(kv[1]))
+        self.ns = dict(prefixes)
+        self.memo: dict[str, str] = {}
+
+    def iri(self, iri: str) -> str:
+        cut = max(iri.rfind("#"), iri.rfind("/")) + 1
+        head = iri[:cut]
+        hit = self.memo.get(head)
+        if hit is None:
+            hit = ""
+            for p, ns in self.by_len:
+                if head.startswith(ns):
+                    hit = p
+                    break
+            self.memo[head] = hit
+        if hit:
+            return f"{hit}:{iri[len(self.ns[hit]):]}"
+        for p, ns in self.by_len:                 # a namespace longer than the head
+            if iri.startswith(ns):
+                return f"{p}:{iri[len(ns):]}"
+        return f"<{iri}>"
+
+    def __call__(self, term) -> str:
+        if term is None:
+            return ""
+        if isinstance(term, ox.NamedNode):
+            return self.iri(term.value)
+        if isinstance(term, ox.Literal):
+            if term.language:
+                return f"{term.value}@{term.language}"
+            if term.datatype.value in _FLOATS:
+                try:
+                    return f"{float(term.value):.10g}"
+                except ValueError:
+                    return term.value
+            return term.value
+        if isinstance(term, ox.BlankNode):
+            return f"_:{term.value}"
+        return str(term)
+
+
 def _short(term, prefixes: Mapping[str, str]) -> str:
-    if term is None:
-        return ""
-    if isinstance(term, ox.NamedNode):
-        iri = term.value
-        best = None
-        for p, ns in prefixes.items():
-            if iri.startswith(ns) and (best is None or len(ns) > len(prefixes[best])):
-                best = p
-        return f"{best}:{iri[len(prefixes[best]):]}" if best is not None else f"<{iri}>"
-    if isinstance(term, ox.Literal):
-        if term.language:
-            return f"{term.value}@{term.language}"
-        if term.datatype.value in _FLOATS:
-            try:
-                return f"{float(term.value):.10g}"
-            except ValueError:
-                return term.value
-        return term.value
-    if isinstance(term, ox.BlankNode):
-        return f"_:{term.value}"
-    return str(term)
+    return _Shortener(prefixes)(term)
 
 
 def _table(rows: list[list[str]], header: list[str]) -> str:
@@ -320,7 +349,8 @@ def run_query(source, query: str, fmt: str = "table", bindings: Mapping[str, obj
     if fmt != "table":
         return result.serialize(format=_RESULTS[fmt]).decode("utf-8")
     names = [v.value for v in result.variables]
-    rows = [[_short(sol[k], prefixes) for k in range(len(names))] for sol in result]
+    short = _Shortener(prefixes)
+    rows = [[short(sol[k]) for k in range(len(names))] for sol in result]
     return _table(rows, names)
 
 
