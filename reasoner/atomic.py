@@ -30,6 +30,8 @@ def _umask() -> int:
 
 def _temp_beside(path: Path, keep_suffix: bool) -> str:
     folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise FileNotFoundError(2, "no such folder", str(folder))
     suffix = f".part{path.suffix}" if keep_suffix else ".part"
     fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=suffix, dir=folder)
     os.close(fd)

@@ -609,7 +609,20 @@ class Report:
         }
 
 
-def _segment_scores(truth: Sequence, pred: Sequence) -> SegmentScores:
+def _segment_scores(truth: Sequence, pred: Sequence, starts: Sequence[int] = ()) -> SegmentScores:
+    """Scores of one channel; ``starts`` are frames where another recording begins.
+
+    Each recording is scored on its own (a segment never runs from one file
+    into the next): counts add up, Edit is the mean over the recordings.
+    """
+    cuts = [0] + [c for c in sorted(set(starts)) if 0 < c < len(truth)] + [len(truth)]
+    if len(cuts) > 2:
+        parts = [_segment_scores(truth[a:b], pred[a:b]) for a, b in zip(cuts[:-1], cuts[1:])]
+        counts = {k: tuple(sum(p.counts[k][i] for p in parts) for i in range(3)) for k in OVERLAPS}
+        edits = [p.edit for p in parts if p.truth_segments or p.pred_segments]
+        return SegmentScores(sum(p.truth_segments for p in parts), sum(p.pred_segments for p in parts),
+                             float(np.mean(edits)) if edits else 100.0,
+                             {k: _f1(*c) for k, c in counts.items()}, counts)
     counts = {k: f1_counts(truth, pred, k) for k in OVERLAPS}
     return SegmentScores(
         truth_segments=len(segments_of(truth, (None,))),
@@ -624,7 +637,8 @@ def evaluate_channels(truth: Mapping[str, Sequence[str | None]],
                       aliases: Mapping[str, str] | None = None, *,
                       labels: Sequence[str | None] | None = None,
                       order: Sequence[str] = ACTIVITY_ORDER,
-                      names: Mapping[str, str] | None = None) -> Report:
+                      names: Mapping[str, str] | None = None,
+                      starts: Sequence[int] = ()) -> Report:
     """Score predicted frame labels of several channels against the truth.
 
     Parameters
@@ -638,6 +652,9 @@ def evaluate_channels(truth: Mapping[str, Sequence[str | None]],
         ``{"Grasp": "Take"}``).
     labels, order, names
         As in :func:`confusion`.
+    starts : sequence of int, optional
+        Frame indices where the next of several concatenated recordings
+        begins: segment scores are computed per recording.
 
     Returns
     -------
@@ -686,7 +703,7 @@ def evaluate_channels(truth: Mapping[str, Sequence[str | None]],
         left_out[ch] = len(t) - len(keep)
         all_t += [t[i] for i in keep]
         all_p += [p[i] for i in keep]
-        segs[ch] = _segment_scores(t, p)
+        segs[ch] = _segment_scores(t, p, starts)
 
     counts = {k: tuple(sum(s.counts[k][i] for s in segs.values()) for i in range(3))
               for k in OVERLAPS}

@@ -328,8 +328,8 @@ def save_model(model: ActivityModel, path: str | os.PathLike) -> None:
 class _TableTree:
     """A CART model read back from JSON: its table, and the text it printed."""
 
-    def __init__(self, scope, table, text, rules):
-        self.scope, self.table, self.text, self.rules = scope, table, text, rules
+    def __init__(self, scope, table, text):
+        self.scope, self.table, self.text = scope, table, text
 
     def predict_one(self, row):
         vals = dict(zip(FEATURES[self.scope], row))
@@ -363,16 +363,16 @@ def load_model(path: str | os.PathLike | None, rules: Rules) -> ActivityModel:
             elif algorithm == "c45":
                 trees[scope] = C45.from_dict(td)
             elif algorithm == "cart":
-                trees[scope] = _TableTree(scope, d["tables"][scope], td.get("text", ""), rules)
+                trees[scope] = _TableTree(scope, d["tables"][scope], td.get("text", ""))
             else:
                 raise ModelError(f"{path}: unknown algorithm {algorithm!r}")
+        for scope in SCOPES:
+            for f in FEATURES[scope]:
+                if trees.get(scope) is not None and f not in d.get("features", {}).get(scope, []):
+                    raise ModelError(f"{path}: model does not use attribute {f!r} ({scope})")
         model = ActivityModel(trees, algorithm, rules, d.get("info"))
     except ModelError:
         raise
-    except (KeyError, TypeError, ValueError) as e:
+    except (KeyError, TypeError, ValueError, AttributeError) as e:
         raise ModelError(f"{path}: broken model ({type(e).__name__}: {e})") from None
-    for scope in SCOPES:
-        for f in FEATURES[scope]:
-            if trees.get(scope) is not None and f not in d.get("features", {}).get(scope, []):
-                raise ModelError(f"{path}: model does not use attribute {f!r} ({scope})")
     return model

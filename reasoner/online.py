@@ -48,7 +48,7 @@ class OnlineRecogniser:
         self.names = model.classes
         th = model.rules.thresholds
         pairs = onset_pairs(model.rules, model.classes)
-        self.max_back = max(1, int(round(th["onset_max_back"] * header.rate_hz)))
+        self.max_back = int(round(th["onset_max_back"] * header.rate_hz))
         self.delays = [OnsetDelay(pairs, th["onset_floor"], self.max_back) for _ in header.hands]
         self.held: deque = deque()        # frames waiting for their onset decision
 

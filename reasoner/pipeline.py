@@ -137,7 +137,7 @@ def reason(path, model: ActivityModel, *, allow_truncated: bool = False,
             yield c
 
     pairs = onset_pairs(rules, model.classes)
-    max_back = max(1, int(round(rules.thresholds["onset_max_back"] * header.rate_hz)))
+    max_back = int(round(rules.thresholds["onset_max_back"] * header.rate_hz))
     floor = rules.thresholds["onset_floor"]
 
     def refined():

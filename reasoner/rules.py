@@ -186,13 +186,20 @@ def parse_rules(docs: list[tuple[str, object]]) -> Rules:
                                  f"{', '.join(sorted(known))})")
         if doc.get("version", 1) != 1:
             raise RulesError(f"{src}: version {doc.get('version')!r} is not supported (expected 1)")
+        for section, kind in (("thresholds", dict), ("attributes", list), ("activities", list)):
+            if doc.get(section) is not None and not isinstance(doc[section], kind):
+                raise RulesError(f"{src}: {section}: must be a "
+                                 f"{'mapping' if kind is dict else 'list'}")
         for k, v in (doc.get("thresholds") or {}).items():
+            if k not in REQUIRED_THRESHOLDS:
+                raise RulesError(f"{src}: thresholds.{k}: unknown threshold (known: "
+                                 f"{', '.join(REQUIRED_THRESHOLDS)})")
             if isinstance(v, bool) or not isinstance(v, (int, float)) or v != v or v < 0:
                 raise RulesError(f"{src}: thresholds.{k}: must be a non-negative number, got {v!r}")
             thresholds[str(k)] = float(v)
         for i, a in enumerate(doc.get("attributes") or []):
             where = f"{src}: attributes[{i}]"
-            if not isinstance(a, dict) or "name" not in a:
+            if not isinstance(a, dict) or not isinstance(a.get("name"), str):
                 raise RulesError(f"{where}: an attribute needs a name")
             where = f"{src}: attribute {a['name']!r}"
             values = a.get("values")
@@ -217,6 +224,10 @@ def parse_rules(docs: list[tuple[str, object]]) -> Rules:
     if missing:
         src = docs[0][0] if docs else "rules"
         raise RulesError(f"{src}: thresholds: missing {', '.join(missing)}")
+    for on, off in (("speed_on", "speed_off"), ("angular_on", "angular_off")):
+        if thresholds[on] < thresholds[off]:
+            raise RulesError(f"rules: thresholds.{on} ({thresholds[on]:g}) must not be below "
+                             f"{off} ({thresholds[off]:g}): Moving switches on above one, off below the other")
     for scope, names in FEATURES.items():
         for n in names:
             if n not in attributes:
@@ -266,6 +277,8 @@ def parse_rules(docs: list[tuple[str, object]]) -> Rules:
         aliases = act.get("aliases") or []
         if isinstance(aliases, str):
             aliases = [aliases]
+        if not isinstance(aliases, list):
+            raise RulesError(f"{where}: aliases must be a list of names")
         for al in aliases:
             if not isinstance(al, str) or not al:
                 raise RulesError(f"{where}: aliases must be names")

@@ -167,3 +167,46 @@ def _umask():
     m = os.umask(0)
     os.umask(m)
     return m
+
+
+def test_review_regressions(tmp_path, capsys):
+    cart = tmp_path / "cart.json"
+    assert run(capsys, "train", EX, "-o", str(cart), "--algorithm", "cart")[0] == 0
+    code, _, err = run(capsys, "tree", str(cart), "--swrl")
+    assert code == 2 and "C4.5" in err
+    code, out, _ = run(capsys, "tree", str(cart))          # the README's form, without 'show'
+    assert code == 0 and "Step 1" in out
+    code, _, err = run(capsys, "train", EX, "-o", str(tmp_path / "nodir" / "m.json"))
+    assert code == 2 and "nodir" in err and ".part" not in err
+    tg = tmp_path / "t.ttl"
+    assert run(capsys, "reason", EX, "--taskgraph", str(tg))[0] == 0
+    code, _, err = run(capsys, "query", str(tg), "steps_depending_on", "--bind", "step")
+    assert code == 2 and "VAR=VALUE" in err
+    code, _, err = run(capsys, "query", str(tg), "tasks")
+    assert code == 2 and "no shipped query 'tasks'" in err
+    code, _, err = run(capsys, "query", str(tg), "steps_depending_on")
+    assert code == 2 and "needs ?step bound" in err
+
+
+def test_rules_refuse_unknown_threshold_and_inverted_hysteresis(tmp_path, capsys):
+    d = tmp_path / "r"
+    d.mkdir()
+    (d / "t.yaml").write_text("thresholds: {speed_onn: 0.1}\n")
+    code, _, err = run(capsys, "reason", EX, "--rules", str(d))
+    assert code == 2 and "speed_onn" in err
+    (d / "t.yaml").write_text("thresholds: {speed_on: 0.01, speed_off: 0.03}\n")
+    code, _, err = run(capsys, "reason", EX, "--rules", str(d))
+    assert code == 2 and "speed_on" in err
+    (d / "t.yaml").write_text("thresholds: [1, 2]\n")
+    code, _, err = run(capsys, "reason", EX, "--rules", str(d))
+    assert code == 2 and "mapping" in err
+
+
+def test_segment_scores_never_join_two_recordings():
+    from vrdemo.reasoner.evaluate import evaluate_channels
+    t = {"left": ["Reach", "Reach", "Reach", "Reach"]}
+    one = evaluate_channels(t, t)
+    two = evaluate_channels(t, t, starts=[0, 2])      # two recordings of two frames each
+    assert one.segments["left"].truth_segments == 1
+    assert two.segments["left"].truth_segments == 2
+    assert two.segments["left"].edit == 100.0

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 import time
 from pathlib import Path
@@ -175,24 +176,30 @@ def cmd_reason(args) -> int:
     _check_output(args.taskgraph, [".ttl", ".nt", ".graphml", ".dot", ".png"], "--taskgraph")
     _check_output(args.png, [".png"], "--png")
     model = _model(args)
-    res = _reason_one(args, model, path, frames_csv=args.frames, facts=args.facts)
-    for line in _report_lines(res):
-        print(line, file=sys.stderr)
-    print(timeline_table(res))
-    if args.segments:
-        from vrdemo.reasoner.segments import segments_to_dicts
-        _write_json_atomic(args.segments, {
-            "recording": str(path), "frames": res.frames,
-            "skipped": [{"line": s.line, "reason": s.reason} for s in res.report.skipped],
-            "truncated": res.report.truncated,
-            "segments": segments_to_dicts(res.segments), "snaps": res.snaps})
-    if args.taskgraph:
-        from vrdemo.reasoner.taskgraph import build_task_graph, write_task_graph
-        G = build_task_graph(res.segments, res.snaps, res.header,
-                             rec_id=Path(str(path)).name.split(".")[0])
-        _atomic_via(args.taskgraph, lambda p: write_task_graph(G, p))
-    if args.png:
-        _timeline_png(res, args.png)
+    from contextlib import ExitStack
+    from vrdemo.reasoner.atomic import atomic_path
+    with ExitStack() as outputs:       # every output appears at the end, or none does
+        tmp = {k: outputs.enter_context(atomic_path(v)) if v else None
+               for k, v in (("frames", args.frames), ("facts", args.facts), ("segments", args.segments),
+                            ("taskgraph", args.taskgraph), ("png", args.png))}
+        res = _reason_one(args, model, path, frames_csv=tmp["frames"], facts=tmp["facts"])
+        for line in _report_lines(res):
+            print(line, file=sys.stderr)
+        print(timeline_table(res))
+        if args.segments:
+            from vrdemo.reasoner.segments import segments_to_dicts
+            with open(tmp["segments"], "w", encoding="utf-8") as f:
+                json.dump({"recording": str(path), "frames": res.frames,
+                           "skipped": [{"line": s.line, "reason": s.reason} for s in res.report.skipped],
+                           "truncated": res.report.truncated,
+                           "segments": segments_to_dicts(res.segments), "snaps": res.snaps}, f, indent=1)
+        if args.taskgraph:
+            from vrdemo.reasoner.taskgraph import build_task_graph, write_task_graph
+            G = build_task_graph(res.segments, res.snaps, res.header,
+                                 rec_id=Path(str(path)).name.split(".")[0])
+            write_task_graph(G, tmp["taskgraph"])
+        if args.png:
+            _timeline_png(res, tmp["png"])
     return EXIT_OK
 
 
@@ -231,26 +238,30 @@ def _expand_recordings(paths) -> list[str]:
 
 def cmd_evaluate(args) -> int:
     from vrdemo.reasoner.evaluate import evaluate_channels
+    if args.png:
+        _check_output(str(Path(args.png).with_suffix(".png")), [".png"], "--png")
     model = _model(args)
     rules = model.rules
-    truth = {"left": [], "right": [], "both": []}
-    pred = {"left": [], "right": [], "both": []}
-    per_rec = []
-    last = None
+    truth: dict = {}
+    pred: dict = {}
+    starts, n, count, last = [], 0, 0, None
     for path in _expand_recordings(args.recordings):
         res = _reason_one(args, model, path)
         if res.truth is None:
             raise UsageError(f"{path}: has no `truth` labels to evaluate against")
         for line in _report_lines(res):
             print(line, file=sys.stderr)
-        for ch in truth:
-            tr = [_canon(rules, x) for x in res.truth[ch]]
-            pr = res.labels(ch)
-            truth[ch] += tr
-            pred[ch] += pr
-        per_rec.append(res)
+        channels = list(res.header.hands) + (["both"] if len(res.header.hands) == 2 else [])
+        for ch in set(truth) | set(channels):      # a channel a recording lacks: no activity
+            tr = [_canon(rules, x) for x in res.truth[ch]] if ch in channels else [None] * res.frames
+            truth.setdefault(ch, [None] * n).extend(tr)
+            pred.setdefault(ch, [None] * n).extend(res.labels(ch) if ch in channels
+                                                   else [None] * res.frames)
+        starts.append(n)
+        n += res.frames
+        count += 1
         last = res
-    report = evaluate_channels(truth, pred, aliases=rules.aliases())
+    report = evaluate_channels(truth, pred, aliases=rules.aliases(), starts=starts)
     if args.json:
         print(json.dumps(report.to_dict(), indent=1))
     else:
@@ -260,7 +271,7 @@ def cmd_evaluate(args) -> int:
         base = Path(args.png)
         stem = base.with_suffix("") if base.suffix == ".png" else base
         plot_confusion(report.confusion, f"{stem}_confusion.png",
-                       title=f"Activities, {len(per_rec)} recording(s): rows in %")
+                       title=f"Activities, {count} recording(s): rows in %")
         _timeline_png(last, f"{stem}_timeline.png")
         print(f"wrote {stem}_confusion.png and {stem}_timeline.png", file=sys.stderr)
     return EXIT_OK
@@ -279,6 +290,7 @@ def _canon(rules, name):
 # train, tree
 
 def cmd_train(args) -> int:
+    _check_output(args.output, [".json"], "-o")
     from vrdemo.reasoner.model import SampleSet, save_model, train_model
     rules = _rules(args)
     samples = SampleSet()
@@ -308,6 +320,11 @@ def cmd_train(args) -> int:
         if n_truth == 0:
             raise UsageError(f"{path}: has no `truth` labels to learn from")
         frames += rec.report.frames
+    known = set(rules.activity_names())
+    new = sorted({a for scope in samples.counts for (_, a) in samples.counts[scope]} - known - {"NoActivity"})
+    if new:
+        print(f"warning: truth names activities the rules do not define: {', '.join(new)}; "
+              "they are learnt as classes of their own", file=sys.stderr)
     model = train_model(rules, samples, algorithm=args.algorithm,
                         info={"recordings": [str(p) for p in recs], "frames": frames})
     save_model(model, args.output)
@@ -333,13 +350,20 @@ def _train_table(args, rules, tables, recs):
         from vrdemo.reasoner.model import _values_to_code
         ss = SampleSet()
         order = [a.name for a in attributes]
-        for r, lab in zip(rows, y):
+        for k, (r, lab) in enumerate(zip(rows, y)):
             vals = dict(zip(order, r))
+            for name, v in vals.items():
+                if v not in rules.attribute(name).values:
+                    raise UsageError(f"{tables[0]}: row {k + 1}: {name} = {v!r} is not one of "
+                                     f"{', '.join(rules.attribute(name).values)}")
             ss.counts[scope][(_values_to_code(scope, vals), _canon(rules, lab))] += 1
         model = train_model(rules, ss, algorithm=args.algorithm, info={"tables": tables})
         save_model(model, args.output)
         print(model.to_text())
         return EXIT_OK
+    if args.algorithm != "c45":
+        raise UsageError("a table of other attributes than the activity model's is learnt with "
+                         "C4.5 only (--algorithm c45)")
     tree = C45().fit(rows, y, attributes)
     from vrdemo.reasoner.atomic import atomic_write
     with atomic_write(args.output) as f:
@@ -348,13 +372,25 @@ def _train_table(args, rules, tables, recs):
     return EXIT_OK
 
 
+def _need_c45(model, what):
+    if model.algorithm != "c45":
+        raise UsageError(f"{what} needs a C4.5 model (this one is {model.algorithm})")
+
+
 def cmd_tree(args) -> int:
+    if args.model and args.model[0] == "show":
+        args.model = args.model[1:]
+    if len(args.model) > 1:
+        raise UsageError("give at most one model file")
+    args.model = args.model[0] if args.model else None
     model = _model(args)
     if args.dot:
+        _check_output(args.dot, [".dot", ".gv"], "--dot")
         from vrdemo.reasoner.atomic import atomic_write
         with atomic_write(args.dot) as f:
             f.write(model.to_dot())
     if args.swrl:
+        _need_c45(model, "--swrl")
         from vrdemo.reasoner.crosscheck import tree_to_swrl
         for scope, tree in model.trees.items():
             if tree is not None:
@@ -371,6 +407,7 @@ def cmd_tree(args) -> int:
 def cmd_check(args) -> int:
     from vrdemo.reasoner.crosscheck import run_crosscheck
     model = _model(args)
+    _need_c45(model, "vrdemo check")
     result = run_crosscheck(model.trees, model.rules, tolerate=args.tolerate)
     print(json.dumps(result.to_dict(), indent=1) if args.json else result.to_text())
     return EXIT_OK if result.ok else EXIT_DIFFER
@@ -385,8 +422,8 @@ def cmd_query(args) -> int:
             raise UsageError(f"{args.query_file}: cannot read ({e.strerror})") from None
     elif args.query is not None:
         query = args.query
-        if not any(k in query.upper() for k in ("SELECT", "ASK", "CONSTRUCT", "DESCRIBE")):
-            query = shipped_query(query)
+        if re.fullmatch(r"[A-Za-z0-9_\-]+", query.strip()):     # one word: a shipped query's name
+            query = shipped_query(query.strip())
     else:
         raise UsageError("give a query, a shipped query's name, or --query-file")
     source = args.source
@@ -397,7 +434,12 @@ def cmd_query(args) -> int:
         G = build_task_graph(res.segments, res.snaps, res.header,
                              rec_id=Path(source).name.split(".")[0])
         source = task_graph_to_rdf(G)
-    bindings = dict(b.split("=", 1) for b in args.bind) if args.bind else None
+    bindings = None
+    if args.bind:
+        bad = [b for b in args.bind if "=" not in b]
+        if bad:
+            raise UsageError(f"--bind {bad[0]}: write VAR=VALUE")
+        bindings = dict(b.split("=", 1) for b in args.bind)
     print(run_query(source, query, fmt=args.format, bindings=bindings), end="")
     return EXIT_OK
 
@@ -454,8 +496,8 @@ def cmd_demo(args) -> int:
     try:
         from vrdemo.reasoner.taskgraph import build_task_graph, write_task_graph
         G = build_task_graph(res.segments, res.snaps, res.header, rec_id=path.name.split(".")[0])
-        write_task_graph(G, out / "taskgraph.ttl")
-        write_task_graph(G, out / "taskgraph.png")
+        _atomic_via(out / "taskgraph.ttl", lambda p: write_task_graph(G, p))
+        _atomic_via(out / "taskgraph.png", lambda p: write_task_graph(G, p))
         written += ["taskgraph.ttl", "taskgraph.png"]
     except ImportError:
         pass
@@ -523,8 +565,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_train)
 
     p = sub.add_parser("tree", help="show or export the activity model's trees")
-    p.add_argument("action", nargs="?", choices=["show"], default="show")
-    p.add_argument("model", nargs="?", help="model file (default: the packaged one)")
+    p.add_argument("model", nargs="*", metavar="[show] MODEL",
+                   help="model file (default: the packaged one); 'show' may come first")
     p.add_argument("--dot", metavar="DOT", help="write the trees as Graphviz DOT")
     p.add_argument("--swrl", action="store_true", help="print the trees as SWRL rules")
     _add_common(p, model=False, reading=False)
