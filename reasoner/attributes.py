@@ -30,7 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .geometry import quat_normalise, quat_rotate, rotation_chord
+from . import kernels
+from .geometry import quat_rotate
 from .records import Attributes, Chunk, Header
 
 __all__ = ["compute_attributes", "StreamingAttributes", "FrameInput", "FrameAttributes",
@@ -56,130 +57,23 @@ class FrameInput:
 # --------------------------------------------------------------------------
 # array kernels (any leading shape)
 
-def _window_speeds(T, P, Q, lo, k, hi, span_ok):
-    """Smoothed linear and angular speed of each hand at frames ``k``.
-
-    The window ``[lo, hi]`` around each frame is cut at the frame into two
-    halves, ``[lo, k]`` and ``[k, hi]``; the speed is the distance between the
-    halves' mean poses over the time between their mean times. Averaging
-    every sample of the window keeps jitter and tremor down far better than
-    a difference of two samples. ``T``, ``P``, ``Q`` are ``(pre, post)``
-    prefix sums (see :class:`_HandTimeline`) of time, hand positions and
-    sign-aligned hand quaternions, indexed by frame. Where the recording's
-    start or end cuts a half window to less than half its length
-    (``span_ok`` False) the speed is 0: a single sample is all noise.
-    """
-    n1 = (k - lo + 1).astype(np.float64)
-    n2 = (hi - k + 1).astype(np.float64)
-    t1 = (T[1][k] - T[0][lo]) / n1
-    t2 = (T[1][hi] - T[0][k]) / n2
-    dt = t2 - t1
-    ok = (dt > 0.0) & span_ok
-    inv = np.where(ok, 1.0 / np.where(ok, dt, 1.0), 0.0)[:, None]
-    d = (P[1][hi] - P[0][k]) / n2[:, None, None] - (P[1][k] - P[0][lo]) / n1[:, None, None]
-    vel = d * inv[..., None]
-    speed = np.sqrt(d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2]) * inv
-    q1 = (Q[1][k] - Q[0][lo]) / n1[:, None, None]
-    q2 = (Q[1][hi] - Q[0][k]) / n2[:, None, None]
-    angular = 2.0 * rotation_chord(quat_normalise(q1), quat_normalise(q2)) * inv
-    return speed, angular, vel
-
-
-def _object_axes(q):
-    """Rows of each object's rotation matrix: its own x, y, z axes in world (..., 3, 3)."""
-    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    out = np.empty(q.shape[:-1] + (3, 3))
-    out[..., 0, 0] = 1.0 - 2.0 * (y * y + z * z)
-    out[..., 0, 1] = 2.0 * (x * y + z * w)
-    out[..., 0, 2] = 2.0 * (x * z - y * w)
-    out[..., 1, 0] = 2.0 * (x * y - z * w)
-    out[..., 1, 1] = 1.0 - 2.0 * (x * x + z * z)
-    out[..., 1, 2] = 2.0 * (y * z + x * w)
-    out[..., 2, 0] = 2.0 * (x * z + y * w)
-    out[..., 2, 1] = 2.0 * (y * z - x * w)
-    out[..., 2, 2] = 1.0 - 2.0 * (x * x + y * y)
-    return out
-
-
-def _object_axes_changed(q):
-    """:func:`_object_axes` of (n, O, 4) poses, computed only where a pose changed.
+def _axes(obj_quat):
+    """Object axes (n, O, 3, 3), computed only where a pose changed since the frame before.
 
     Objects mostly lie still (and recordings carry their last pose forward),
-    so most rows repeat the row before; the same function computes the rest,
-    so the result is the same as computing every row.
+    so most rows repeat the row before.
     """
-    n, O = q.shape[:2]
+    n, O = obj_quat.shape[:2]
     if n < 2:
-        return _object_axes(q)
+        return kernels.object_axes(obj_quat.reshape(-1, 4)).reshape(n, O, 3, 3)
     new = np.ones((n, O), bool)
-    new[1:] = (q[1:] != q[:-1]).any(axis=-1)
+    new[1:] = (obj_quat[1:] != obj_quat[:-1]).any(axis=-1)
     flat = new.reshape(-1)
-    src = np.flatnonzero(flat)
-    axes = _object_axes(q.reshape(-1, 4)[src])
+    axes = kernels.object_axes(np.ascontiguousarray(obj_quat.reshape(-1, 4)[flat]))
     idx = np.where(new, np.arange(n)[:, None], 0)
     last = np.maximum.accumulate(idx, axis=0)              # frame of the latest change per object
     pos = np.cumsum(flat) - 1                              # row of each change in ``axes``
     return axes[pos[(last * O + np.arange(O)).reshape(-1)]].reshape(n, O, 3, 3)
-
-
-def _object_frames(obj_pos, obj_quat):
-    """Stacked object axes ``M`` (..., 3O, 3), offsets ``B = A_o c_o`` (..., 3O, 1), axes ``A``.
-
-    A point ``p`` in object ``o``'s own frame is ``A_o p - A_o c_o``: one
-    matrix product for every object at once. numpy's ``matmul`` gives the
-    same bits for one frame and for a stack of frames (a test checks it).
-    """
-    A = _object_axes_changed(obj_quat) if obj_quat.ndim == 3 else _object_axes(obj_quat)
-    B = np.matmul(A, obj_pos[..., None])                          # (..., O, 3, 1)
-    lead = obj_pos.shape[:-2]
-    O = obj_pos.shape[-2]
-    return A.reshape(lead + (3 * O, 3)), B.reshape(lead + (3 * O, 1)), A
-
-
-def _hand_object(hand_pos, vel, M, B, half):
-    """Distance from each hand to each object's box, and how fast it shrinks.
-
-    Shapes: hand_pos, vel (..., H, 3); ``M``, ``B`` from :func:`_object_frames`;
-    half (O, 3). Returns dist, approach (..., O, H); approach > 0 means the
-    hand moves towards the box.
-    """
-    O = half.shape[0]
-    lead = hand_pos.shape[:-2]
-    H = hand_pos.shape[-2]
-    local = (np.matmul(M, np.swapaxes(hand_pos, -1, -2)) - B).reshape(lead + (O, 3, H))
-    vloc = np.matmul(M, np.swapaxes(vel, -1, -2)).reshape(lead + (O, 3, H))
-    h = half[:, :, None]
-    e = local - np.minimum(np.maximum(local, -h), h)             # box surface -> hand
-    e0, e1, e2 = e[..., 0, :], e[..., 1, :], e[..., 2, :]
-    dist = np.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
-    dot = vloc[..., 0, :] * e0 + vloc[..., 1, :] * e1 + vloc[..., 2, :] * e2
-    inside = dist <= 0.0
-    approach = np.where(inside, 0.0, -dot / np.where(inside, 1.0, dist))
-    return dist, approach
-
-
-def _connectors_world(obj_pos, axes, members, geo):
-    """World centres, forward and up axes of all connectors of ``members``: (n, C, 3) each.
-
-    ``axes`` (n, O, 3, 3) are the objects' own axes in world (rows, see
-    :func:`_object_axes`): a local vector ``v`` is ``v @ A`` in world. One
-    stacked matmul per object, which rounds the same for one frame or many.
-    """
-    ps, fs, us = [], [], []
-    for o in members:
-        L = geo.conn_stack[o]                        # (3C, 3): positions, forwards, ups
-        if L is None:
-            continue
-        C = len(L) // 3
-        W = np.matmul(L, axes[:, o])                 # (n, 3C, 3)
-        ps.append(obj_pos[:, o, None, :] + W[:, :C])
-        fs.append(W[:, C:2 * C])
-        us.append(W[:, 2 * C:])
-    if not ps:
-        return None
-    if len(ps) == 1:
-        return ps[0], fs[0], us[0]
-    return np.concatenate(ps, 1), np.concatenate(fs, 1), np.concatenate(us, 1)
 
 
 def _unit_dot(a, b):
@@ -192,21 +86,15 @@ def _pair_kernel(obj_pos, obj_quat, axes, ma, mb, ha, hb, geo, th, need_connect,
     Returns distance (n,), connect (n,) or None, collide (n,) or None.
     """
     n = obj_pos.shape[0]
-    ca = _connectors_world(obj_pos, axes, ma, geo)
-    cb = _connectors_world(obj_pos, axes, mb, geo)
+    conns = geo.pair_connectors(ma, mb)
     connect = None
-    if ca is not None and cb is not None:
-        pa, fa, ua = ca[0][:, :, None, :], ca[1][:, :, None, :], ca[2][:, :, None, :]
-        pb, fb, ub = cb[0][:, None, :, :], cb[1][:, None, :, :], cb[2][:, None, :, :]
-        d = pa - pb
-        dd = np.sqrt(d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2])
-        distance = dd.reshape(n, -1).min(axis=1)
+    if conns is not None:
+        distance = np.empty(n)
+        flags = np.empty(n, np.bool_)
+        kernels.pair_geometry(obj_pos, axes, conns[0], conns[1], conns[2], th["epsilon_d"],
+                              th["epsilon_cos"], distance, flags)
         if need_connect:
-            # connector axes are unit vectors in the header, so the cosine
-            # distance of equation 2 is 1 - dot
-            cosd = (1.0 - _unit_dot(fa, fb)) + (1.0 - _unit_dot(ua, ub))
-            ok = (dd < th["epsilon_d"]) & (cosd < th["epsilon_cos"])
-            connect = ok.reshape(n, -1).any(axis=1)
+            connect = flags
     else:
         d = obj_pos[:, ha] - obj_pos[:, hb]
         distance = np.sqrt(d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2])
@@ -268,7 +156,27 @@ class _Geometry:
                               np.array([c.up for c in cs], float).reshape(-1, 3)))
             for j, c in enumerate(cs):
                 self.conn_index[f"{o.id}.{c.id}"] = (i, j)
-        self.conn_stack = [np.concatenate(c) if len(c[0]) else None for c in self.conn]
+        self._pairs: dict = {}
+
+    def pair_connectors(self, ma, mb):
+        """Connectors of two sub-assemblies for :func:`kernels.pair_geometry` (cached), or None."""
+        key = (ma, mb)
+        hit = self._pairs.get(key, False)
+        if hit is False:
+            objs, local, side = [], [], []
+            for s_, members in enumerate((ma, mb)):
+                for o in members:
+                    cp, cf, cu = self.conn[o]
+                    for j in range(len(cp)):
+                        objs.append(o)
+                        local.append([cp[j], cf[j], cu[j]])
+                        side.append(s_)
+            hit = None
+            if 0 in side and 1 in side:
+                hit = (np.array(objs, np.int64), np.array(local, np.float64).reshape(-1, 3, 3),
+                       np.array(side, np.int64))
+            self._pairs[key] = hit
+        return hit
 
 
 class _Assemblies:
@@ -549,12 +457,13 @@ def _batch_chunk(engine: AttributeEngine, tl: _HandTimeline, c: Chunk, half_w: f
     lo = np.searchsorted(tl.t, t - half_w, "left")
     k = np.searchsorted(tl.t, t, "left")
     hi = np.searchsorted(tl.t, t + half_w, "right") - 1
-    quarter = half_w * 0.5
-    span_ok = (t - tl.t[lo] >= quarter) & (tl.t[hi] - t >= quarter)
-    speed, angular, vel = _window_speeds(tl.T, tl.P, tl.Q, lo, k, hi, span_ok)
-    M, B, A = _object_frames(c.obj_pos, c.obj_quat)
-    dist, approach = _hand_object(c.hand_pos, vel, M, B, engine.geo.half)
-    dist, approach = np.swapaxes(dist, 1, 2), np.swapaxes(approach, 1, 2)   # (n, H, O)
+    speed, angular, vel = np.empty((n, H)), np.empty((n, H)), np.empty((n, H, 3))
+    kernels.window_speeds(tl.t, tl.T[0], tl.T[1], tl.P[0], tl.P[1], tl.Q[0], tl.Q[1], lo, k, hi,
+                          half_w * 0.5, speed, angular, vel)
+    A = _axes(c.obj_quat)
+    O = len(engine.geo.half)
+    dist, approach = np.empty((n, H, O)), np.empty((n, H, O))
+    kernels.hand_object(c.hand_pos, vel, c.obj_pos, A, engine.geo.half, dist, approach)
     out = _alloc(n, H)
     out.line[:] = c.line
     out.t[:] = t
@@ -616,37 +525,96 @@ class StreamingAttributes:
     :class:`~.records.Attributes`).
     """
 
+    _CAP = 1024
+
     def __init__(self, header: Header, thresholds: dict):
         self.engine = AttributeEngine(header, thresholds)
         self.half_w = self.engine.th["speed_window"] / 2.0
-        H = len(header.hands)
-        self.hist: deque = deque()     # per frame: (t, index, T, P, Q) prefix sums before/after
-        self.pending: deque = deque()  # (frame, its hist entry) not yet emitted
-        self._count = 0
-        self._t = 0.0
-        self._p = [[0.0, 0.0, 0.0] for _ in range(H)]
-        self._q = [[0.0, 0.0, 0.0, 0.0] for _ in range(H)]
-        self._last_raw = None
-        self._sign = [1.0] * H
+        H, O = len(header.hands), len(header.objects)
+        self._alloc_ring(self._CAP, H)
+        self._n = 0                     # frames held in the ring arrays
+        self._lo = 0                    # ring index of the current window's first frame
+        self._hi = 0
+        self._carry_t = np.zeros(1)
+        self._carry_p = np.zeros((H, 3))
+        self._carry_q = np.zeros((H, 4))
+        self._last_raw = np.zeros((H, 4))
+        self._sign = np.ones(H)
+        self._has_last = False
+        self.pending: deque = deque()   # (frame, ring index) not yet emitted
         self._pose_key = None
-        self._frames = None
+        self._axes = None
+        self._idx = [np.zeros(1, np.int64) for _ in range(3)]
+        self._sp, self._an, self._vel = np.empty((1, H)), np.empty((1, H)), np.empty((1, H, 3))
+        self._dist, self._appr = np.empty((1, H, O)), np.empty((1, H, O))
+        self._held, self._acted = np.empty(H, np.int64), np.empty(H, np.int64)
+        self._pd, self._pc = np.empty(1), np.empty(1, np.bool_)
+
+    def _pair(self, fa, key, f, A):
+        """Two-hand attributes of one frame (what :func:`_fill_pairs` does for a chunk)."""
+        e, th = self.engine, self.engine.th
+        ma, mb, ha, hb = key
+        conns = e.geo.pair_connectors(ma, mb)
+        if conns is not None:
+            kernels.pair_geometry(f.obj_pos[None], A, conns[0], conns[1], conns[2],
+                                  th["epsilon_d"], th["epsilon_cos"], self._pd, self._pc)
+            distance, connect = float(self._pd[0]), bool(self._pc[0])
+        else:
+            d = f.obj_pos[ha] - f.obj_pos[hb]
+            distance = math.sqrt(float(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]))
+            connect = False
+        sa, sb = set(ma), set(mb)
+        if f.connectable is not None:
+            connect = any((p[0][0] in sa and p[1][0] in sb) or (p[0][0] in sb and p[1][0] in sa)
+                          for p in f.connectable)
+        if f.contacts is not None:
+            collide = any((a in sa and b in sb) or (a in sb and b in sa) for a, b in f.contacts)
+        else:
+            collide = False
+            for a in ma:
+                for b in mb:
+                    collide = collide or bool(_boxes_overlap(
+                        f.obj_pos[None, a], f.obj_quat[None, a], e.geo.half[a], f.obj_pos[None, b],
+                        f.obj_quat[None, b], e.geo.half[b], th["contact_margin"])[0])
+        fa.both_valid, fa.distance = True, distance
+        fa.close, fa.collide, fa.connect = distance < th["alpha"], collide, connect
+
+    def _alloc_ring(self, cap, H):
+        self._times = np.empty(cap)
+        self._T = (np.empty(cap), np.empty(cap))
+        self._P = (np.empty((cap, H, 3)), np.empty((cap, H, 3)))
+        self._Q = (np.empty((cap, H, 4)), np.empty((cap, H, 4)))
+
+    def _make_room(self):
+        """Drop frames no window needs any more; grow when the window itself fills the ring."""
+        keep = min([self._lo] + [i for _, i in self.pending])
+        n = self._n
+        arrays = [self._times, *self._T, *self._P, *self._Q]
+        if keep == 0:
+            H = self._P[0].shape[1]
+            old = arrays
+            self._alloc_ring(2 * len(self._times), H)
+            for new, o in zip([self._times, *self._T, *self._P, *self._Q], old):
+                new[:n] = o[:n]
+            return
+        for arr in arrays:
+            arr[:n - keep] = arr[keep:n]
+        self._n -= keep
+        self._lo -= keep
+        self._hi -= keep
+        self.pending = deque((f, i - keep) for f, i in self.pending)
 
     def push(self, frame: FrameInput) -> list["FrameAttributes"]:
-        raw = frame.hand_quat.tolist()
-        if self._last_raw is not None:
-            for h, (a, b) in enumerate(zip(self._last_raw, raw)):
-                if a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3] < 0.0:
-                    self._sign[h] = -self._sign[h]
-        self._last_raw = raw
-        t_pre, p_pre, q_pre = self._t, self._p, self._q
-        self._t = t_pre + frame.t
-        self._p = [[a + b for a, b in zip(pp, x)] for pp, x in zip(p_pre, frame.hand_pos.tolist())]
-        self._q = [[a + b * sg for a, b in zip(qq, x)]
-                   for qq, x, sg in zip(q_pre, raw, self._sign)]
-        entry = (frame.t, self._count, (t_pre, self._t), (p_pre, self._p), (q_pre, self._q))
-        self._count += 1
-        self.hist.append(entry)
-        self.pending.append((frame, entry))
+        if self._n == len(self._times):
+            self._make_room()
+        i = self._n
+        kernels.prefix_push(i, frame.t, frame.hand_pos, frame.hand_quat, self._times, self._T[0],
+                            self._T[1], self._P[0], self._P[1], self._Q[0], self._Q[1],
+                            self._carry_t, self._carry_p, self._carry_q, self._last_raw,
+                            self._sign, self._has_last)
+        self._has_last = True
+        self._n += 1
+        self.pending.append((frame, i))
         out = []
         while self.pending and frame.t > self.pending[0][0].t + self.half_w:
             out.append(self._emit(*self.pending.popleft()))
@@ -658,110 +626,53 @@ class StreamingAttributes:
             out.append(self._emit(*self.pending.popleft()))
         return out
 
-    def _speeds(self, me):
-        """Centred-window speeds of each hand, in the same arithmetic as the batch form."""
-        hist, hw = self.hist, self.half_w
-        t = me[0]
-        t_lo = t - hw
-        while hist[0][0] < t_lo:
-            hist.popleft()
-        lo = hi = hist[0]
-        t_hi = t + hw
-        for item in hist:
-            if item[0] <= t_hi:
-                hi = item
-            else:
-                break
-        n1 = float(me[1] - lo[1] + 1)
-        n2 = float(hi[1] - me[1] + 1)
-        dt = (hi[2][1] - me[2][0]) / n2 - (me[2][1] - lo[2][0]) / n1
-        quarter = hw * 0.5
-        span_ok = t - lo[0] >= quarter and hi[0] - t >= quarter
-        inv = 1.0 / dt if dt > 0.0 and span_ok else 0.0
-        speed, angular, vel = [], [], []
-        sqrt = math.sqrt
-        for h in range(len(self._sign)):
-            a1, a0, b1, b0 = hi[3][1][h], me[3][0][h], me[3][1][h], lo[3][0][h]
-            dx = (a1[0] - a0[0]) / n2 - (b1[0] - b0[0]) / n1
-            dy = (a1[1] - a0[1]) / n2 - (b1[1] - b0[1]) / n1
-            dz = (a1[2] - a0[2]) / n2 - (b1[2] - b0[2]) / n1
-            vel.append((dx * inv, dy * inv, dz * inv))
-            speed.append(sqrt(dx * dx + dy * dy + dz * dz) * inv)
-            c1, c0, e1, e0 = hi[4][1][h], me[4][0][h], me[4][1][h], lo[4][0][h]
-            q1 = [(e1[i] - e0[i]) / n1 for i in range(4)]
-            q2 = [(c1[i] - c0[i]) / n2 for i in range(4)]
-            m1 = sqrt(q1[0] * q1[0] + q1[1] * q1[1] + q1[2] * q1[2] + q1[3] * q1[3])
-            m2 = sqrt(q2[0] * q2[0] + q2[1] * q2[1] + q2[2] * q2[2] + q2[3] * q2[3])
-            q1 = [x / m1 for x in q1]
-            q2 = [x / m2 for x in q2]
-            d = q1[0] * q2[0] + q1[1] * q2[1] + q1[2] * q2[2] + q1[3] * q2[3]
-            sg = -1.0 if d < 0.0 else 1.0
-            cx, cy = q2[0] * sg - q1[0], q2[1] * sg - q1[1]
-            cz, cw = q2[2] * sg - q1[2], q2[3] * sg - q1[3]
-            angular.append(2.0 * sqrt(cx * cx + cy * cy + cz * cz + cw * cw) * inv)
-        return speed, angular, vel
-
-    def _emit(self, f: FrameInput, entry) -> "FrameAttributes":
+    def _emit(self, f: FrameInput, m: int) -> "FrameAttributes":
         e, th, H = self.engine, self.engine.th, self.engine.H
-        speed, angular, vel = self._speeds(entry)
+        times, hw = self._times, self.half_w
+        t = f.t
+        lo = self._lo
+        while times[lo] < t - hw:
+            lo += 1
+        hi = max(self._hi, m)
+        while hi + 1 < self._n and times[hi + 1] <= t + hw:
+            hi += 1
+        self._lo, self._hi = lo, hi
+        il, ik, ih = self._idx
+        il[0], ik[0], ih[0] = lo, m, hi
+        kernels.window_speeds(times, self._T[0], self._T[1], self._P[0], self._P[1], self._Q[0],
+                              self._Q[1], il, ik, ih, hw * 0.5, self._sp, self._an, self._vel)
+        speed, angular = self._sp[0].tolist(), self._an[0].tolist()
         key = self._pose_key
-        if (key is None or not (key[0] is f.obj_pos or np.array_equal(key[0], f.obj_pos))
-                or not (key[1] is f.obj_quat or np.array_equal(key[1], f.obj_quat))):
-            self._frames = _object_frames(f.obj_pos, f.obj_quat)
-            self._pose_key = (f.obj_pos, f.obj_quat)
-        M, B, A = self._frames
-        dist, approach = _hand_object(f.hand_pos, np.array(vel), M, B, e.geo.half)
-        dist, approach = dist.T, approach.T                      # (H, O)
+        if key is None or not (key is f.obj_quat or np.array_equal(key, f.obj_quat)):
+            self._axes = kernels.object_axes(f.obj_quat)[None]
+            self._pose_key = f.obj_quat
+        A = self._axes
+        kernels.hand_object(f.hand_pos[None], self._vel, f.obj_pos[None], A, e.geo.half,
+                            self._dist, self._appr)
+        dist = self._dist[0]
         held = e.derive_held(f.grip, f.held, dist)
-        dl, al = dist.tolist(), approach.tolist()
-        radius, appr, hold = th["acted_on_radius"], th["approach_speed"], th["acted_on_hold"]
-        recede = -th["recede_speed"]
-        acted = []
+        self._held[:] = held
+        self._acted[:] = e.acted
+        kernels.acted_on_step(dist, self._appr[0], self._held, self._acted, th["acted_on_radius"],
+                              th["approach_speed"], th["acted_on_hold"], th["recede_speed"])
+        acted = self._acted.tolist()
+        e.acted = list(acted)
         for h in range(H):
             if e.moving[h]:
                 e.moving[h] = speed[h] > th["speed_off"] or angular[h] > th["angular_off"]
             else:
                 e.moving[h] = speed[h] > th["speed_on"] or angular[h] > th["angular_on"]
-            row, apr = dl[h], al[h]
-            c, best_d = -1, math.inf
-            mine = held[h]
-            for o, d in enumerate(row):
-                if d < radius and d < best_d and apr[o] > appr and o != mine:
-                    c, best_d = o, d
-            cur = e.acted[h]
-            best = c
-            if cur >= 0 and mine < 0 and row[cur] < hold and apr[cur] > recede:
-                best = c if (c >= 0 and c != cur and row[c] < row[cur]) else cur
-            e.acted[h] = best
-            acted.append(best)
         moving = tuple(e.moving)
-        fa = FrameAttributes(f.line, f.t, moving, tuple(held), tuple(acted),
+        fa = FrameAttributes(f.line, t, moving, tuple(held), tuple(acted),
                              tuple(bool(g) for g in f.grip), tuple(speed), tuple(angular),
                              False, any(moving))
         pk = e.pair_key(held)
         if pk is not None:
-            one = _PairOut()
-            _fill_pairs(e, one, [0], [pk], f.obj_pos[None], f.obj_quat[None], A[None],
-                        [f.contacts], [f.connectable])
-            fa.both_valid, fa.close = True, bool(one.close[0])
-            fa.collide, fa.connect = bool(one.collide[0]), bool(one.connect[0])
-            fa.distance = float(one.distance[0])
+            self._pair(fa, pk, f, A)
         if f.events:
-            e.apply_events(f.t, e.frame_index, f.events)
+            e.apply_events(t, e.frame_index, f.events)
         e.frame_index += 1
         return fa
-
-
-class _PairOut:
-    """The two-hand fields of one frame, for :func:`_fill_pairs` in the streaming form."""
-    __slots__ = ("both_valid", "distance", "close", "connect", "collide")
-
-    def __init__(self):
-        self.both_valid = np.zeros(1, bool)
-        self.distance = np.full(1, np.nan)
-        self.close = np.zeros(1, bool)
-        self.connect = np.zeros(1, bool)
-        self.collide = np.zeros(1, bool)
 
 
 @dataclass(slots=True)

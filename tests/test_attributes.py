@@ -142,7 +142,9 @@ def test_snap_joins_parts_and_ends_two_hand_attributes():
 
 
 @pytest.mark.parametrize("size", [1, 7, 4096])
-def test_batch_and_streaming_are_identical(size):
+def test_batch_and_streaming_are_identical(size, monkeypatch):
+    # a tiny ring makes the streaming form drop old frames and grow while it runs
+    monkeypatch.setattr(StreamingAttributes, "_CAP", 4 if size == 1 else 1024)
     n = 500
     hp = np.cumsum(RNG.normal(0, 0.004, (n, 2, 3)), 0) + [[0.45, 0.0, 0.9], [0.45, 0.3, 0.9]]
     hq = np.tile([0, 0, 0, 1.0], (n, 2, 1)) + RNG.normal(0, 0.02, (n, 2, 4))

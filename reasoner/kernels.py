@@ -1,0 +1,229 @@
+"""Compiled per-frame geometry, shared by the batch and streaming attribute forms.
+
+numpy is fast over a whole recording but costs about a microsecond per call,
+and one frame of two hands and twenty objects needs dozens of calls; these
+kernels (numba, compiled once and cached) loop over frames, hands and
+objects in plain arithmetic. The batch form calls them on whole chunks, the
+streaming form on one frame, so both get the same bits by construction
+(numba is not asked for fast-math: no reassociation, no fused multiply-add).
+
+>>> import numpy as np
+>>> axes = object_axes(np.array([[0.0, 0.0, 0.0, 1.0]]))
+>>> axes[0].tolist()
+[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = ["object_axes", "hand_object", "window_speeds", "pair_geometry", "prefix_push"]
+
+
+@njit(cache=True)
+def object_axes(q):
+    """Each object's own x, y, z axes in world (rows of its rotation matrix): (N, 3, 3)."""
+    n = q.shape[0]
+    out = np.empty((n, 3, 3))
+    for i in range(n):
+        x, y, z, w = q[i, 0], q[i, 1], q[i, 2], q[i, 3]
+        out[i, 0, 0] = 1.0 - 2.0 * (y * y + z * z)
+        out[i, 0, 1] = 2.0 * (x * y + z * w)
+        out[i, 0, 2] = 2.0 * (x * z - y * w)
+        out[i, 1, 0] = 2.0 * (x * y - z * w)
+        out[i, 1, 1] = 1.0 - 2.0 * (x * x + z * z)
+        out[i, 1, 2] = 2.0 * (y * z + x * w)
+        out[i, 2, 0] = 2.0 * (x * z + y * w)
+        out[i, 2, 1] = 2.0 * (y * z - x * w)
+        out[i, 2, 2] = 1.0 - 2.0 * (x * x + y * y)
+    return out
+
+
+@njit(cache=True)
+def hand_object(hand_pos, vel, obj_pos, axes, half, dist, approach):
+    """Distance from each hand to each object's box, and how fast it shrinks.
+
+    hand_pos, vel (F, H, 3); obj_pos (F, O, 3); axes (F, O, 3, 3); half (O, 3).
+    Fills dist and approach (F, H, O); approach > 0: the hand moves towards
+    the box (0 inside it).
+    """
+    F, H = hand_pos.shape[0], hand_pos.shape[1]
+    O = obj_pos.shape[1]
+    for f in range(F):
+        for h in range(H):
+            hx, hy, hz = hand_pos[f, h, 0], hand_pos[f, h, 1], hand_pos[f, h, 2]
+            vx, vy, vz = vel[f, h, 0], vel[f, h, 1], vel[f, h, 2]
+            for o in range(O):
+                dx = hx - obj_pos[f, o, 0]
+                dy = hy - obj_pos[f, o, 1]
+                dz = hz - obj_pos[f, o, 2]
+                d2 = 0.0
+                dot = 0.0
+                for i in range(3):
+                    a0, a1, a2 = axes[f, o, i, 0], axes[f, o, i, 1], axes[f, o, i, 2]
+                    local = dx * a0 + dy * a1 + dz * a2
+                    lim = half[o, i]
+                    c = local
+                    if c > lim:
+                        c = lim
+                    elif c < -lim:
+                        c = -lim
+                    e = local - c
+                    d2 = d2 + e * e
+                    dot = dot + (vx * a0 + vy * a1 + vz * a2) * e
+                d = math.sqrt(d2)
+                dist[f, h, o] = d
+                approach[f, h, o] = 0.0 if d <= 0.0 else -dot / d
+
+
+@njit(cache=True)
+def window_speeds(times, T0, T1, P0, P1, Q0, Q1, lo, k, hi, quarter, speed, angular, vel):
+    """Smoothed linear and angular speed of each hand (see attributes._HandTimeline).
+
+    ``T0``/``T1`` (N,), ``P0``/``P1`` (N, H, 3), ``Q0``/``Q1`` (N, H, 4): prefix
+    sums before/after each frame of time, hand positions and sign-aligned
+    quaternions, ``times`` (N,) the frames' times. For each output frame f,
+    ``lo[f]``, ``k[f]``, ``hi[f]`` index the window's first frame, the frame
+    itself and the last frame. The speed is the distance between the mean poses of the
+    halves ``[lo, k]`` and ``[k, hi]`` over the time between their mean times;
+    0 where the recording cuts a half to under ``quarter`` seconds.
+    """
+    F = k.shape[0]
+    H = P0.shape[1]
+    for f in range(F):
+        a, m, b = lo[f], k[f], hi[f]
+        n1 = float(m - a + 1)
+        n2 = float(b - m + 1)
+        dt = (T1[b] - T0[m]) / n2 - (T1[m] - T0[a]) / n1
+        t = times[m]
+        ok = dt > 0.0 and t - times[a] >= quarter and times[b] - t >= quarter
+        inv = 1.0 / dt if ok else 0.0
+        for h in range(H):
+            dx = (P1[b, h, 0] - P0[m, h, 0]) / n2 - (P1[m, h, 0] - P0[a, h, 0]) / n1
+            dy = (P1[b, h, 1] - P0[m, h, 1]) / n2 - (P1[m, h, 1] - P0[a, h, 1]) / n1
+            dz = (P1[b, h, 2] - P0[m, h, 2]) / n2 - (P1[m, h, 2] - P0[a, h, 2]) / n1
+            vel[f, h, 0] = dx * inv
+            vel[f, h, 1] = dy * inv
+            vel[f, h, 2] = dz * inv
+            speed[f, h] = math.sqrt(dx * dx + dy * dy + dz * dz) * inv
+            q1x = (Q1[m, h, 0] - Q0[a, h, 0]) / n1
+            q1y = (Q1[m, h, 1] - Q0[a, h, 1]) / n1
+            q1z = (Q1[m, h, 2] - Q0[a, h, 2]) / n1
+            q1w = (Q1[m, h, 3] - Q0[a, h, 3]) / n1
+            q2x = (Q1[b, h, 0] - Q0[m, h, 0]) / n2
+            q2y = (Q1[b, h, 1] - Q0[m, h, 1]) / n2
+            q2z = (Q1[b, h, 2] - Q0[m, h, 2]) / n2
+            q2w = (Q1[b, h, 3] - Q0[m, h, 3]) / n2
+            m1 = math.sqrt(q1x * q1x + q1y * q1y + q1z * q1z + q1w * q1w)
+            m2 = math.sqrt(q2x * q2x + q2y * q2y + q2z * q2z + q2w * q2w)
+            q1x, q1y, q1z, q1w = q1x / m1, q1y / m1, q1z / m1, q1w / m1
+            q2x, q2y, q2z, q2w = q2x / m2, q2y / m2, q2z / m2, q2w / m2
+            s = -1.0 if q1x * q2x + q1y * q2y + q1z * q2z + q1w * q2w < 0.0 else 1.0
+            cx, cy, cz, cw = q2x * s - q1x, q2y * s - q1y, q2z * s - q1z, q2w * s - q1w
+            angular[f, h] = 2.0 * math.sqrt(cx * cx + cy * cy + cz * cz + cw * cw) * inv
+
+
+@njit(cache=True)
+def pair_geometry(obj_pos, axes, conn_obj, conn_local, side, eps_d, eps_cos, distance, connect):
+    """Nearest connector distance and Connect-flag between two sub-assemblies.
+
+    obj_pos (F, O, 3), axes (F, O, 3, 3); connector c belongs to object
+    ``conn_obj[c]``, has local position, forward and up ``conn_local[c]``
+    (3, 3) and is on ``side[c]`` (0: the left hand's assembly, 1: the right's).
+    Fills distance (F,) and connect (F,): some cross pair within ``eps_d`` whose
+    cosine distances of forward and up (equation 2) add up to under ``eps_cos``.
+    """
+    F = obj_pos.shape[0]
+    C = conn_obj.shape[0]
+    world = np.empty((C, 3, 3))
+    for f in range(F):
+        for c in range(C):
+            o = conn_obj[c]
+            for v in range(3):
+                lx, ly, lz = conn_local[c, v, 0], conn_local[c, v, 1], conn_local[c, v, 2]
+                for j in range(3):
+                    w = lx * axes[f, o, 0, j] + ly * axes[f, o, 1, j] + lz * axes[f, o, 2, j]
+                    world[c, v, j] = w + obj_pos[f, o, j] if v == 0 else w
+        best = math.inf
+        hit = False
+        for a in range(C):
+            if side[a] != 0:
+                continue
+            for b in range(C):
+                if side[b] != 1:
+                    continue
+                dx = world[a, 0, 0] - world[b, 0, 0]
+                dy = world[a, 0, 1] - world[b, 0, 1]
+                dz = world[a, 0, 2] - world[b, 0, 2]
+                d = math.sqrt(dx * dx + dy * dy + dz * dz)
+                if d < best:
+                    best = d
+                if d < eps_d:
+                    fd = 1.0 - (world[a, 1, 0] * world[b, 1, 0] + world[a, 1, 1] * world[b, 1, 1]
+                                + world[a, 1, 2] * world[b, 1, 2])
+                    ud = 1.0 - (world[a, 2, 0] * world[b, 2, 0] + world[a, 2, 1] * world[b, 2, 1]
+                                + world[a, 2, 2] * world[b, 2, 2])
+                    if fd + ud < eps_cos:
+                        hit = True
+        distance[f] = best
+        connect[f] = hit
+
+
+@njit(cache=True)
+def prefix_push(i, t, hp, hq, times, T0, T1, P0, P1, Q0, Q1, carry_t, carry_p, carry_q,
+                last_raw, sign, has_last):
+    """Append frame ``i`` to the prefix sums (the streaming form's one-frame step).
+
+    Quaternions are sign-aligned with the previous frame's as recorded (q and
+    -q are one rotation), then summed; the arithmetic is that of
+    ``np.multiply.accumulate`` and ``np.add.accumulate`` in the batch form.
+    """
+    H = hp.shape[0]
+    times[i] = t
+    T0[i] = carry_t[0]
+    carry_t[0] = carry_t[0] + t
+    T1[i] = carry_t[0]
+    for h in range(H):
+        if has_last:
+            d = (last_raw[h, 0] * hq[h, 0] + last_raw[h, 1] * hq[h, 1] + last_raw[h, 2] * hq[h, 2]
+                 + last_raw[h, 3] * hq[h, 3])
+            if d < 0.0:
+                sign[h] = -sign[h]
+        for j in range(3):
+            P0[i, h, j] = carry_p[h, j]
+            carry_p[h, j] = carry_p[h, j] + hp[h, j]
+            P1[i, h, j] = carry_p[h, j]
+        for j in range(4):
+            Q0[i, h, j] = carry_q[h, j]
+            carry_q[h, j] = carry_q[h, j] + hq[h, j] * sign[h]
+            Q1[i, h, j] = carry_q[h, j]
+            last_raw[h, j] = hq[h, j]
+
+
+@njit(cache=True)
+def acted_on_step(dist, approach, held, acted, radius, approach_speed, hold, recede_speed):
+    """ObjectActedOn of one frame for each hand, updating ``acted`` (H,) in place.
+
+    The same rule as the batch form's: the candidate is the nearest object
+    within ``radius`` approached faster than ``approach_speed`` (never the
+    hand's own); the current object stays while the empty hand keeps within
+    ``hold`` of it without moving away faster than ``recede_speed``, unless
+    the candidate is nearer.
+    """
+    H, O = dist.shape
+    for h in range(H):
+        mine = held[h]
+        c = -1
+        best = math.inf
+        for o in range(O):
+            d = dist[h, o]
+            if d < radius and d < best and approach[h, o] > approach_speed and o != mine:
+                c = o
+                best = d
+        cur = acted[h]
+        if cur >= 0 and mine < 0 and dist[h, cur] < hold and approach[h, cur] > -recede_speed:
+            if not (c >= 0 and c != cur and dist[h, c] < dist[h, cur]):
+                c = cur
+        acted[h] = c
