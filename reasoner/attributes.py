@@ -31,7 +31,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import kernels
-from .geometry import quat_rotate
 from .records import Attributes, Chunk, Header
 
 __all__ = ["compute_attributes", "StreamingAttributes", "FrameInput", "FrameAttributes",
@@ -76,10 +75,6 @@ def _axes(obj_quat):
     return axes[pos[(last * O + np.arange(O)).reshape(-1)]].reshape(n, O, 3, 3)
 
 
-def _unit_dot(a, b):
-    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
-
-
 def _pair_kernel(obj_pos, obj_quat, axes, ma, mb, ha, hb, geo, th, need_connect, need_collide):
     """Two-hand geometry for frames whose held assemblies are ``ma`` and ``mb``.
 
@@ -105,36 +100,18 @@ def _pair_kernel(obj_pos, obj_quat, axes, ma, mb, ha, hb, geo, th, need_connect,
         collide = np.zeros(n, bool)
         for a in ma:
             for b in mb:
-                collide |= _boxes_overlap(obj_pos[:, a], obj_quat[:, a], geo.half[a],
-                                          obj_pos[:, b], obj_quat[:, b], geo.half[b],
+                collide |= _boxes_overlap(obj_pos[:, a], axes[:, a], geo.half[a],
+                                          obj_pos[:, b], axes[:, b], geo.half[b],
                                           th["contact_margin"])
     return distance, connect, collide
 
 
-_EYE = np.eye(3)
-
-
-def _boxes_overlap(pa, qa, ha, pb, qb, hb, margin):
-    """Separating-axis test of two oriented boxes over n frames (n,) bool."""
-    n = pa.shape[0]
-    A = quat_rotate(qa[:, None, :], _EYE[None])        # (n, 3, 3) rows: axes of A
-    B = quat_rotate(qb[:, None, :], _EYE[None])
-    ha = ha + margin
-    hb = hb + margin
-    axes = [A, B]
-    for i in range(3):
-        axes.append(np.cross(A[:, i:i + 1, :], B))     # (n, 3, 3)
-    ax = np.concatenate(axes, 1)                       # (n, 15, 3)
-    norm = np.sqrt(_unit_dot(ax, ax))
-    valid = norm > 1e-9
-    d = (pb - pa)[:, None, :]
-    proj_d = np.abs(_unit_dot(ax, d))
-    pa_ = np.abs(_unit_dot(ax[:, :, None, :], A[:, None, :, :]))  # (n, 15, 3)
-    pb_ = np.abs(_unit_dot(ax[:, :, None, :], B[:, None, :, :]))
-    ra = pa_[..., 0] * ha[0] + pa_[..., 1] * ha[1] + pa_[..., 2] * ha[2]
-    rb = pb_[..., 0] * hb[0] + pb_[..., 1] * hb[1] + pb_[..., 2] * hb[2]
-    separated = valid & (proj_d > (ra + rb) * (1.0 + 1e-12))
-    return ~separated.any(axis=1) if n else np.zeros(0, bool)
+def _boxes_overlap(pa, Aa, ha, pb, Ab, hb, margin):
+    """Separating-axis test of two oriented boxes over n frames (n,) bool (see kernels)."""
+    out = np.empty(pa.shape[0], np.bool_)
+    kernels.boxes_overlap(np.ascontiguousarray(pa), np.ascontiguousarray(Aa), ha,
+                          np.ascontiguousarray(pb), np.ascontiguousarray(Ab), hb, margin, out)
+    return out
 
 
 # --------------------------------------------------------------------------
@@ -528,6 +505,7 @@ class StreamingAttributes:
     _CAP = 1024
 
     def __init__(self, header: Header, thresholds: dict):
+        kernels.warm_up()              # no compilation pause on the first live frame
         self.engine = AttributeEngine(header, thresholds)
         self.half_w = self.engine.th["speed_window"] / 2.0
         H, O = len(header.hands), len(header.objects)
@@ -543,6 +521,7 @@ class StreamingAttributes:
         self._has_last = False
         self.pending: deque = deque()   # (frame, ring index) not yet emitted
         self._pose_key = None
+        self._pose_raw = None
         self._axes = None
         self._idx = [np.zeros(1, np.int64) for _ in range(3)]
         self._sp, self._an, self._vel = np.empty((1, H)), np.empty((1, H)), np.empty((1, H, 3))
@@ -574,8 +553,8 @@ class StreamingAttributes:
             for a in ma:
                 for b in mb:
                     collide = collide or bool(_boxes_overlap(
-                        f.obj_pos[None, a], f.obj_quat[None, a], e.geo.half[a], f.obj_pos[None, b],
-                        f.obj_quat[None, b], e.geo.half[b], th["contact_margin"])[0])
+                        f.obj_pos[None, a], A[:, a], e.geo.half[a], f.obj_pos[None, b],
+                        A[:, b], e.geo.half[b], th["contact_margin"])[0])
         fa.both_valid, fa.distance = True, distance
         fa.close, fa.collide, fa.connect = distance < th["alpha"], collide, connect
 
@@ -642,10 +621,13 @@ class StreamingAttributes:
         kernels.window_speeds(times, self._T[0], self._T[1], self._P[0], self._P[1], self._Q[0],
                               self._Q[1], il, ik, ih, hw * 0.5, self._sp, self._an, self._vel)
         speed, angular = self._sp[0].tolist(), self._an[0].tolist()
-        key = self._pose_key
-        if key is None or not (key is f.obj_quat or np.array_equal(key, f.obj_quat)):
-            self._axes = kernels.object_axes(f.obj_quat)[None]
-            self._pose_key = f.obj_quat
+        q = f.obj_quat
+        if q is not self._pose_key:
+            raw = q.tobytes()              # unchanged poses (most frames): reuse the axes
+            if raw != self._pose_raw:
+                self._axes = kernels.object_axes(q)[None]
+                self._pose_raw = raw
+            self._pose_key = q
         A = self._axes
         kernels.hand_object(f.hand_pos[None], self._vel, f.obj_pos[None], A, e.geo.half,
                             self._dist, self._appr)

@@ -5,7 +5,8 @@ and one frame of two hands and twenty objects needs dozens of calls; these
 kernels (numba, compiled once and cached) loop over frames, hands and
 objects in plain arithmetic. The batch form calls them on whole chunks, the
 streaming form on one frame, so both get the same bits by construction
-(numba is not asked for fast-math: no reassociation, no fused multiply-add).
+(numba is not asked for fast-math: no reassociation, no fused multiply-add;
+and divisions follow numpy's rules, never raising).
 
 >>> import numpy as np
 >>> axes = object_axes(np.array([[0.0, 0.0, 0.0, 1.0]]))
@@ -22,7 +23,7 @@ from numba import njit
 __all__ = ["object_axes", "hand_object", "window_speeds", "pair_geometry", "prefix_push"]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def object_axes(q):
     """Each object's own x, y, z axes in world (rows of its rotation matrix): (N, 3, 3)."""
     n = q.shape[0]
@@ -41,7 +42,7 @@ def object_axes(q):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def hand_object(hand_pos, vel, obj_pos, axes, half, dist, approach):
     """Distance from each hand to each object's box, and how fast it shrinks.
 
@@ -78,7 +79,7 @@ def hand_object(hand_pos, vel, obj_pos, axes, half, dist, approach):
                 approach[f, h, o] = 0.0 if d <= 0.0 else -dot / d
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def window_speeds(times, T0, T1, P0, P1, Q0, Q1, lo, k, hi, quarter, speed, angular, vel):
     """Smoothed linear and angular speed of each hand (see attributes._HandTimeline).
 
@@ -125,7 +126,7 @@ def window_speeds(times, T0, T1, P0, P1, Q0, Q1, lo, k, hi, quarter, speed, angu
             angular[f, h] = 2.0 * math.sqrt(cx * cx + cy * cy + cz * cz + cw * cw) * inv
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def pair_geometry(obj_pos, axes, conn_obj, conn_local, side, eps_d, eps_cos, distance, connect):
     """Nearest connector distance and Connect-flag between two sub-assemblies.
 
@@ -171,7 +172,7 @@ def pair_geometry(obj_pos, axes, conn_obj, conn_local, side, eps_d, eps_cos, dis
         connect[f] = hit
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def prefix_push(i, t, hp, hq, times, T0, T1, P0, P1, Q0, Q1, carry_t, carry_p, carry_q,
                 last_raw, sign, has_last):
     """Append frame ``i`` to the prefix sums (the streaming form's one-frame step).
@@ -202,7 +203,7 @@ def prefix_push(i, t, hp, hq, times, T0, T1, P0, P1, Q0, Q1, carry_t, carry_p, c
             last_raw[h, j] = hq[h, j]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def acted_on_step(dist, approach, held, acted, radius, approach_speed, hold, recede_speed):
     """ObjectActedOn of one frame for each hand, updating ``acted`` (H,) in place.
 
@@ -227,3 +228,75 @@ def acted_on_step(dist, approach, held, acted, radius, approach_speed, hold, rec
             if not (c >= 0 and c != cur and dist[h, c] < dist[h, cur]):
                 c = cur
         acted[h] = c
+
+
+@njit(cache=True, error_model="numpy")
+def boxes_overlap(pa, Aa, ha, pb, Ab, hb, margin, out):
+    """Separating-axis test of two oriented boxes over F frames.
+
+    pa, pb (F, 3) centres; Aa, Ab (F, 3, 3) the boxes' own axes in world
+    (rows); ha, hb (3,) half extents, each grown by ``margin``. Fills out (F,)
+    with True where the boxes overlap (no axis among their 6 face normals and
+    9 edge cross products separates them).
+    """
+    F = pa.shape[0]
+    ax = np.empty((15, 3))
+    for f in range(F):
+        for i in range(3):
+            for j in range(3):
+                ax[i, j] = Aa[f, i, j]
+                ax[3 + i, j] = Ab[f, i, j]
+        k = 6
+        for i in range(3):
+            for j in range(3):
+                a0, a1, a2 = Aa[f, i, 0], Aa[f, i, 1], Aa[f, i, 2]
+                b0, b1, b2 = Ab[f, j, 0], Ab[f, j, 1], Ab[f, j, 2]
+                ax[k, 0] = a1 * b2 - a2 * b1
+                ax[k, 1] = a2 * b0 - a0 * b2
+                ax[k, 2] = a0 * b1 - a1 * b0
+                k += 1
+        dx, dy, dz = pb[f, 0] - pa[f, 0], pb[f, 1] - pa[f, 1], pb[f, 2] - pa[f, 2]
+        hit = True
+        for k in range(15):
+            x, y, z = ax[k, 0], ax[k, 1], ax[k, 2]
+            if math.sqrt(x * x + y * y + z * z) <= 1e-9:
+                continue
+            ra = 0.0
+            rb = 0.0
+            for i in range(3):
+                ra = ra + abs(x * Aa[f, i, 0] + y * Aa[f, i, 1] + z * Aa[f, i, 2]) * (ha[i] + margin)
+                rb = rb + abs(x * Ab[f, i, 0] + y * Ab[f, i, 1] + z * Ab[f, i, 2]) * (hb[i] + margin)
+            if abs(x * dx + y * dy + z * dz) > (ra + rb) * (1.0 + 1e-12):
+                hit = False
+                break
+        out[f] = hit
+
+
+_WARM = False
+
+
+def warm_up():
+    """Compile (or load from the cache) every kernel now, not on a live frame."""
+    global _WARM
+    if _WARM:
+        return
+    H, O = 1, 1
+    q = np.array([[0.0, 0.0, 0.0, 1.0]])
+    axes = object_axes(q)[None]
+    z3 = np.zeros((1, H, 3))
+    hand_object(z3, z3, np.zeros((1, O, 3)), axes, np.zeros((O, 3)), np.empty((1, H, O)),
+                np.empty((1, H, O)))
+    i = np.zeros(1, np.int64)
+    window_speeds(np.zeros(1), np.zeros(1), np.zeros(1), z3, z3, q[None].copy(), q[None].copy(),
+                  i, i, i, 0.1, np.empty((1, H)), np.empty((1, H)), np.empty((1, H, 3)))
+    prefix_push(0, 0.0, np.zeros((H, 3)), np.zeros((H, 4)), np.zeros(1), np.zeros(1), np.zeros(1),
+                z3, z3, np.zeros((1, H, 4)), np.zeros((1, H, 4)), np.zeros(1), np.zeros((H, 3)),
+                np.zeros((H, 4)), np.zeros((H, 4)), np.ones(H), False)
+    acted_on_step(np.zeros((H, O)), np.zeros((H, O)), np.full(H, -1, np.int64),
+                  np.full(H, -1, np.int64), 1.0, 1.0, 1.0, 1.0)
+    pair_geometry(np.zeros((1, 2, 3)), object_axes(np.repeat(q, 2, 0))[None],
+                  np.array([0, 1], np.int64), np.zeros((2, 3, 3)), np.array([0, 1], np.int64),
+                  0.1, 0.1, np.empty(1), np.empty(1, np.bool_))
+    boxes_overlap(np.zeros((1, 3)), axes[:, 0], np.zeros(3), np.zeros((1, 3)), axes[:, 0],
+                  np.zeros(3), 0.0, np.empty(1, np.bool_))
+    _WARM = True

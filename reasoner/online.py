@@ -72,23 +72,22 @@ class OnlineRecogniser:
 
     def _run(self, attrs, flush: bool):
         labels, segs = [], []
-        outs = []
+        delays = self.delays
+        final = [[] for _ in delays]
         for a in attrs:
             hc, bc, ih, ao, sp = self._codes(a)
             self.held.append((a.line, a.t, hc, bc, ih, ao))
-            outs.append([d.push(c, v) for d, c, v in zip(self.delays, hc, sp)])
-        final = [[] for _ in self.delays]
-        for o in outs:
-            for h, codes in enumerate(o):
-                final[h] += codes
+            for h, d in enumerate(delays):
+                final[h] += d.push(hc[h], sp[h])
         if flush:
-            for h, d in enumerate(self.delays):
+            for h, d in enumerate(delays):
                 final[h] += d.flush()
-        for k in range(len(final[0]) if final else 0):
-            item = self.held.popleft()
-            lab, s = self._finish(item, [final[h][k] for h in range(len(final))])
+        # the onset delays hold every hand back by the same number of frames
+        for codes in zip(*final):
+            lab, s = self._finish(self.held.popleft(), list(codes))
             labels.append(lab)
-            segs += s
+            if s:
+                segs += s
         return labels, segs
 
     def push(self, frame: FrameInput) -> tuple[list[FrameLabels], list[Segment]]:
