@@ -523,7 +523,6 @@ class StreamingAttributes:
         self._pose_key = None
         self._pose_raw = None
         self._axes = None
-        self._idx = [np.zeros(1, np.int64) for _ in range(3)]
         self._sp, self._an, self._vel = np.empty((1, H)), np.empty((1, H)), np.empty((1, H, 3))
         self._dist, self._appr = np.empty((1, H, O)), np.empty((1, H, O))
         self._held, self._acted = np.empty(H, np.int64), np.empty(H, np.int64)
@@ -607,20 +606,7 @@ class StreamingAttributes:
 
     def _emit(self, f: FrameInput, m: int) -> "FrameAttributes":
         e, th, H = self.engine, self.engine.th, self.engine.H
-        times, hw = self._times, self.half_w
         t = f.t
-        lo = self._lo
-        while times[lo] < t - hw:
-            lo += 1
-        hi = max(self._hi, m)
-        while hi + 1 < self._n and times[hi + 1] <= t + hw:
-            hi += 1
-        self._lo, self._hi = lo, hi
-        il, ik, ih = self._idx
-        il[0], ik[0], ih[0] = lo, m, hi
-        kernels.window_speeds(times, self._T[0], self._T[1], self._P[0], self._P[1], self._Q[0],
-                              self._Q[1], il, ik, ih, hw * 0.5, self._sp, self._an, self._vel)
-        speed, angular = self._sp[0].tolist(), self._an[0].tolist()
         q = f.obj_quat
         if q is not self._pose_key:
             raw = q.tobytes()              # unchanged poses (most frames): reuse the axes
@@ -629,8 +615,11 @@ class StreamingAttributes:
                 self._pose_raw = raw
             self._pose_key = q
         A = self._axes
-        kernels.hand_object(f.hand_pos[None], self._vel, f.obj_pos[None], A, e.geo.half,
-                            self._dist, self._appr)
+        self._lo, self._hi = kernels.stream_frame(
+            self._times, self._T[0], self._T[1], self._P[0], self._P[1], self._Q[0], self._Q[1],
+            self._n, self._lo, self._hi, m, self.half_w, f.hand_pos[None], f.obj_pos[None], A,
+            e.geo.half, self._sp, self._an, self._vel, self._dist, self._appr)
+        speed, angular = self._sp[0].tolist(), self._an[0].tolist()
         dist = self._dist[0]
         held = e.derive_held(f.grip, f.held, dist)
         self._held[:] = held

@@ -20,7 +20,8 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["object_axes", "hand_object", "window_speeds", "pair_geometry", "prefix_push"]
+__all__ = ["object_axes", "hand_object", "window_speeds", "pair_geometry", "prefix_push",
+           "acted_on_step", "boxes_overlap", "stream_frame", "warm_up"]
 
 
 @njit(cache=True, error_model="numpy")
@@ -299,4 +300,31 @@ def warm_up():
                   0.1, 0.1, np.empty(1), np.empty(1, np.bool_))
     boxes_overlap(np.zeros((1, 3)), axes[:, 0], np.zeros(3), np.zeros((1, 3)), axes[:, 0],
                   np.zeros(3), 0.0, np.empty(1, np.bool_))
+    stream_frame(np.zeros(1), np.zeros(1), np.zeros(1), z3, z3, q[None].copy(), q[None].copy(), 1,
+                 0, 0, 0, 0.1, z3, np.zeros((1, O, 3)), axes, np.zeros((O, 3)), np.empty((1, H)),
+                 np.empty((1, H)), np.empty((1, H, 3)), np.empty((1, H, O)), np.empty((1, H, O)))
     _WARM = True
+
+
+@njit(cache=True, error_model="numpy")
+def stream_frame(times, T0, T1, P0, P1, Q0, Q1, n, lo, hi, m, half_w, hand_pos, obj_pos, axes,
+                 half, speed, angular, vel, dist, approach):
+    """One frame of the streaming form: find its window, then speeds and hand-object geometry.
+
+    ``lo``/``hi`` are the previous window's bounds (they only move forward);
+    returns the new ones. Calls the same kernels as the batch form.
+    """
+    t = times[m]
+    while times[lo] < t - half_w:
+        lo += 1
+    if hi < m:
+        hi = m
+    while hi + 1 < n and times[hi + 1] <= t + half_w:
+        hi += 1
+    il = np.empty(1, np.int64)
+    ik = np.empty(1, np.int64)
+    ih = np.empty(1, np.int64)
+    il[0], ik[0], ih[0] = lo, m, hi
+    window_speeds(times, T0, T1, P0, P1, Q0, Q1, il, ik, ih, half_w * 0.5, speed, angular, vel)
+    hand_object(hand_pos, vel, obj_pos, axes, half, dist, approach)
+    return lo, hi
