@@ -12,15 +12,16 @@ turns a part in place still counts as moving.
 
 Two forms give identical results (a test checks it):
 
-- :func:`compute_attributes` works on whole :class:`~.records.Chunk` s with
-  numpy (the form ``vrdemo reason`` uses);
+- :func:`compute_attributes` works on whole :class:`~.records.Chunk` s of a
+  recording (the form ``vrdemo reason`` uses): prefix sums, hysteresis,
+  candidates and the two-hand bookkeeping are vectorised with numpy;
 - :class:`StreamingAttributes` takes one frame at a time and returns the
-  attributes of every frame whose window has become complete.
+  attributes of every frame whose window has become complete, with the same
+  decisions written frame by frame.
 
-Both call the same array kernels (element-wise arithmetic only, so a batch
-of one frame and a batch of a million round identically) and the same
-per-frame state machine (hysteresis, held objects, acted-on object,
-sub-assemblies joined by snaps).
+Both call the same compiled geometry (:mod:`.kernels`: speeds, distances to
+boxes, connectors, box overlap), so their numbers are the same bits; the
+tests check that the two ways of making the decisions agree.
 """
 from __future__ import annotations
 

@@ -1,10 +1,8 @@
 """Small rigid-body geometry: quaternions, boxes, and the connector test.
 
 Quaternions are ``[x, y, z, w]``. Functions take numpy arrays and broadcast
-over leading axes, so the same code serves one frame and a whole recording.
-Arithmetic is written out element by element (no BLAS, no reductions whose
-order numpy may change), so one frame and a batch give bit-identical
-results.
+over leading axes. The simulator uses them; the reasoner's per-frame path
+has compiled equivalents in :mod:`.kernels`.
 
 The connector test is the paper's section 3.2, equations 1 and 2:
 
@@ -19,9 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["quat_rotate", "quat_conj_rotate", "quat_multiply", "quat_normalise",
-           "rotation_chord", "box_distance", "connector_world", "connector_test",
-           "cosine_distance", "boxes_overlap"]
+__all__ = ["quat_rotate", "quat_multiply", "quat_normalise", "connector_world",
+           "connector_test", "cosine_distance", "boxes_overlap"]
 
 
 def quat_normalise(q: np.ndarray) -> np.ndarray:
@@ -51,42 +48,6 @@ def quat_rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     return np.stack([vx + qw * tx + (qy * tz - qz * ty),
                      vy + qw * ty + (qz * tx - qx * tz),
                      vz + qw * tz + (qx * ty - qy * tx)], axis=-1)
-
-
-def quat_conj_rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Rotate ``v`` by the inverse of unit quaternion ``q`` (world to body frame)."""
-    qc = np.concatenate([-q[..., :3], q[..., 3:4]], axis=-1)
-    return quat_rotate(qc, v)
-
-
-def rotation_chord(q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
-    """Chord length between two unit quaternions, sign-aligned.
-
-    For small rotations the rotation angle is about ``2 * chord``; the
-    attribute stage uses ``2 * chord / dt`` as angular speed, which needs only
-    exactly rounded operations.
-    """
-    d = (q0[..., 0] * q1[..., 0] + q0[..., 1] * q1[..., 1]
-         + q0[..., 2] * q1[..., 2] + q0[..., 3] * q1[..., 3])
-    s = np.where(d < 0.0, -1.0, 1.0)
-    dx = q1[..., 0] * s - q0[..., 0]
-    dy = q1[..., 1] * s - q0[..., 1]
-    dz = q1[..., 2] * s - q0[..., 2]
-    dw = q1[..., 3] * s - q0[..., 3]
-    return np.sqrt(dx * dx + dy * dy + dz * dz + dw * dw)
-
-
-def box_distance(point: np.ndarray, centre: np.ndarray, quat: np.ndarray,
-                 half: np.ndarray) -> np.ndarray:
-    """Distance from ``point`` to an oriented box (0 inside).
-
-    ``half`` holds half extents (..., 3); a box of zero extents is its centre.
-    """
-    local = quat_conj_rotate(quat, point - centre)
-    ex = np.maximum(np.abs(local[..., 0]) - half[..., 0], 0.0)
-    ey = np.maximum(np.abs(local[..., 1]) - half[..., 1], 0.0)
-    ez = np.maximum(np.abs(local[..., 2]) - half[..., 2], 0.0)
-    return np.sqrt(ex * ex + ey * ey + ez * ez)
 
 
 def connector_world(obj_pos: np.ndarray, obj_quat: np.ndarray, pos: np.ndarray,
