@@ -17,7 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["quat_rotate", "quat_multiply", "quat_normalise", "connector_world",
+__all__ = ["quat_rotate", "quat_conj_rotate", "quat_multiply", "quat_normalise", "box_distance",
+           "connector_world",
            "connector_test", "cosine_distance", "boxes_overlap"]
 
 
@@ -48,6 +49,22 @@ def quat_rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     return np.stack([vx + qw * tx + (qy * tz - qz * ty),
                      vy + qw * ty + (qz * tx - qx * tz),
                      vz + qw * tz + (qx * ty - qy * tx)], axis=-1)
+
+
+def quat_conj_rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Rotate ``v`` by the inverse of unit quaternion ``q`` (world to body frame)."""
+    qc = np.concatenate([-q[..., :3], q[..., 3:4]], axis=-1)
+    return quat_rotate(qc, v)
+
+
+def box_distance(point: np.ndarray, centre: np.ndarray, quat: np.ndarray,
+                 half: np.ndarray) -> np.ndarray:
+    """Distance from ``point`` to an oriented box (0 inside); ``half`` holds half extents."""
+    local = quat_conj_rotate(quat, point - centre)
+    ex = np.maximum(np.abs(local[..., 0]) - half[..., 0], 0.0)
+    ey = np.maximum(np.abs(local[..., 1]) - half[..., 1], 0.0)
+    ez = np.maximum(np.abs(local[..., 2]) - half[..., 2], 0.0)
+    return np.sqrt(ex * ex + ey * ey + ez * ez)
 
 
 def connector_world(obj_pos: np.ndarray, obj_quat: np.ndarray, pos: np.ndarray,
