@@ -607,34 +607,13 @@ class _FrameReader:
         try:
             held = fr.f3
             if held is not None:
-                key = tuple(held.items())
-                v = self.held_cache.get(key)
-                if v is None:
-                    v = names.held(held)
-                    if len(self.held_cache) > _CACHE_MAX:
-                        self.held_cache.clear()
-                    self.held_cache[key] = v
-                held = v
+                held = _cached(self.held_cache, tuple(held.items()), names.held, held)
             contacts = fr.f4
             if contacts is not None:
-                key = tuple(contacts)
-                v = self.contacts_cache.get(key)
-                if v is None:
-                    v = names.contacts(contacts)
-                    if len(self.contacts_cache) > _CACHE_MAX:
-                        self.contacts_cache.clear()
-                    self.contacts_cache[key] = v
-                contacts = v
+                contacts = _cached(self.contacts_cache, tuple(contacts), names.contacts, contacts)
             conn = fr.f5
             if conn is not None:
-                key = tuple(conn)
-                v = self.conn_cache.get(key)
-                if v is None:
-                    v = names.connectable(conn)
-                    if len(self.conn_cache) > _CACHE_MAX:
-                        self.conn_cache.clear()
-                    self.conn_cache[key] = v
-                conn = v
+                conn = _cached(self.conn_cache, tuple(conn), names.connectable, conn)
             events = fr.f6
             if events:
                 names.events(events)
@@ -788,6 +767,17 @@ class _FrameReader:
                      obj_pos=np.ascontiguousarray(opos), obj_quat=np.ascontiguousarray(oquat),
                      held=b.held, contacts=b.contacts, connectable=b.connectable,
                      events=b.events, truth=b.truth)
+
+
+def _cached(cache: dict, key, convert, value):
+    """``convert(value)``, remembered by ``key``: frames repeat the same few held/contact sets."""
+    v = cache.get(key)
+    if v is None:
+        v = convert(value)
+        if len(cache) > _CACHE_MAX:
+            cache.clear()
+        cache[key] = v
+    return v
 
 
 def _unity_pos(p: np.ndarray) -> np.ndarray:

@@ -44,7 +44,10 @@ def test_reason_writes_facts_and_task_graph(tmp_path, capsys):
     code, _, _ = run(capsys, "reason", EX, "--facts", str(facts), "--taskgraph", str(tg))
     assert code == 0 and facts.stat().st_size > 0 and tg.stat().st_size > 0
     code, out, _ = run(capsys, "query", str(tg), "connectors_joined", "--format", "csv")
-    assert code == 0 and out.count("\n") >= 2
+    snaps = sum(line.count('"type": "snap"') + line.count('"type":"snap"') for line in lines_of(EX))
+    rows = [r for r in csv.reader(out.splitlines()[1:]) if r]
+    assert code == 0 and snaps > 0 and len(rows) == snaps      # one row per snap in the recording
+    assert all("." in r[1] and "." in r[2] for r in rows)     # object.connector on both sides
 
 
 BAD = {
@@ -116,7 +119,8 @@ def test_train_on_a_csv_table_of_attribute_values(tmp_path, capsys):
     t.write_text("Moving,ObjectInHand,ObjectActedOn,HandState,activity\n"
                  + "Move,Null,Something,Open,Reach\n" * 5 + "NotMove,Something,Null,Close,Grasp\n" * 5)
     code, out, _ = run(capsys, "train", str(t), "-o", str(tmp_path / "m.json"))
-    assert code == 0 and "Reach" in out and "Take" in out
+    # each rule pattern weighs 4; the table adds 5 rows to Reach and 5 to Take (its alias Grasp)
+    assert code == 0 and "Reach (9.0)" in out and "Take (9.0)" in out and "Idle (4.0)" in out
 
 
 def test_demo_writes_everything(tmp_path, capsys):

@@ -10,6 +10,7 @@ import argparse
 import json
 import re
 import sys
+from collections import deque
 import time
 from pathlib import Path
 
@@ -304,7 +305,7 @@ def cmd_train(args) -> int:
     for path in _expand_recordings(recs):
         rec = open_recording(path, allow_truncated=args.allow_truncated,
                              skip_bad_frames=args.skip_bad_frames)
-        q = []
+        q: deque = deque()
 
         def chunks():
             for c in rec.chunks():
@@ -313,7 +314,7 @@ def cmd_train(args) -> int:
 
         n_truth = 0
         for a in compute_attributes(rec.header, chunks(), rules.thresholds):
-            tr = q.pop(0)
+            tr = q.popleft()
             n_truth += sum(1 for x in tr if x)
             samples.add_frames(a, tr, rec.header.hands, lambda n: _canon(rules, n),
                                no_activity=args.learn_no_activity)
