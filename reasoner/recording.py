@@ -538,6 +538,8 @@ class _Batch:
         self.opos: list[float] = []
         self.oquat: list[float] = []
         self.partial: dict[int, list[int]] = {}   # frame index -> present object indices
+        self.partial_rows: list[int] = []         # the same, flat, for one vectorised mask
+        self.partial_cells: list[int] = []        # row * O + object of every present object
         self.held: list = []
         self.contacts: list = []
         self.connectable: list = []
@@ -569,6 +571,7 @@ class _FrameReader:
         self.held_cache: dict = {}
         self.contacts_cache: dict = {}
         self.conn_cache: dict = {}
+        self.truth_cache: dict = {}
 
     # -- errors ---------------------------------------------------------- #
     def bad(self, line: int, field: str, reason: str):
@@ -619,7 +622,7 @@ class _FrameReader:
                 names.events(events)
             truth = fr.f7
             if truth is not None:
-                names.truth(truth)
+                _cached(self.truth_cache, tuple(truth.items()), names.truth, truth)
         except _Bad as e:
             return e
         hl = _astuple(fr.f1)
@@ -628,12 +631,17 @@ class _FrameReader:
             ol = _astuple(objs)
             if _UNSET in ol:
                 present = [i for i, p in enumerate(ol) if p is not _UNSET]
-                b.partial[len(b.t)] = present
+                row = len(b.t)
+                b.partial[row] = present
+                b.partial_rows.append(row)
+                base = row * self.O
+                b.partial_cells.extend([base + i for i in present])
                 ol = [ol[i] for i in present]
             b.opos.extend(_chain([p.f0 for p in ol]))
             b.oquat.extend(_chain([p.f1 for p in ol]))
         elif self.O:
             b.partial[len(b.t)] = []
+            b.partial_rows.append(len(b.t))
         b.lines.append(line)
         b.raw.append(raw)
         b.t.append(fr.f0)
@@ -678,9 +686,8 @@ class _FrameReader:
         oquat_flat = np.array(b.oquat, dtype=np.float64).reshape(-1, 4)
         if b.partial:
             mask = np.ones((n, O), dtype=bool)
-            for i, present in b.partial.items():
-                mask[i] = False
-                mask[i, present] = True
+            mask[b.partial_rows] = False
+            mask.reshape(-1)[b.partial_cells] = True
             opos = np.full((n, O, 3), np.nan)
             oquat = np.full((n, O, 4), np.nan)
             opos[mask] = opos_flat
