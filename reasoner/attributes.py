@@ -526,7 +526,8 @@ class StreamingAttributes:
         self._axes = None
         self._sp, self._an, self._vel = np.empty((1, H)), np.empty((1, H)), np.empty((1, H, 3))
         self._dist, self._appr = np.empty((1, H, O)), np.empty((1, H, O))
-        self._held, self._acted = np.empty(H, np.int64), np.empty(H, np.int64)
+        self._held = np.empty(H, np.int64)
+        self._acted = np.full(H, -1, np.int64)   # ObjectActedOn state, updated by the kernel
         self._pd, self._pc = np.empty(1), np.empty(1, np.bool_)
 
     def _pair(self, fa, key, f, A):
@@ -624,11 +625,9 @@ class StreamingAttributes:
         dist = self._dist[0]
         held = e.derive_held(f.grip, f.held, dist)
         self._held[:] = held
-        self._acted[:] = e.acted
         kernels.acted_on_step(dist, self._appr[0], self._held, self._acted, th["acted_on_radius"],
                               th["approach_speed"], th["acted_on_hold"], th["recede_speed"])
         acted = self._acted.tolist()
-        e.acted = list(acted)
         for h in range(H):
             if e.moving[h]:
                 e.moving[h] = speed[h] > th["speed_off"] or angular[h] > th["angular_off"]
@@ -636,7 +635,7 @@ class StreamingAttributes:
                 e.moving[h] = speed[h] > th["speed_on"] or angular[h] > th["angular_on"]
         moving = tuple(e.moving)
         fa = FrameAttributes(f.line, t, moving, tuple(held), tuple(acted),
-                             tuple(bool(g) for g in f.grip), tuple(speed), tuple(angular),
+                             tuple(map(bool, f.grip)), tuple(speed), tuple(angular),
                              False, any(moving))
         pk = e.pair_key(held)
         if pk is not None:
