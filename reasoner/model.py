@@ -313,7 +313,7 @@ def train_model(rules: Rules, samples: SampleSet | None = None, *, algorithm: st
         trees[scope] = tree
     info = dict(info or {})
     info.setdefault("samples", {s: ss.total(s) for s in SCOPES})
-    info.setdefault("rules", list(rules.sources))
+    info.setdefault("rules", [Path(src).name for src in rules.sources])
     return ActivityModel(trees, algorithm, rules, info)
 
 

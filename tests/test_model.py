@@ -115,3 +115,23 @@ def test_no_activity_frames_can_be_learnt():
     assert "NoActivity" not in m.classes
     # the rules' own two-hand activities are still there
     assert m.classify("both", dict(far_move, ObjectDistance="close")) == "Approach"
+
+
+def test_packaged_model_is_what_the_shipped_examples_teach():
+    from pathlib import Path
+    from vrdemo.reasoner.attributes import compute_attributes
+    from vrdemo.reasoner.recording import open_recording
+    ex = Path(__file__).parent.parent / "sim" / "examples"
+    ss = SampleSet()
+    for p in sorted(ex.glob("truss_p[1-8].jsonl.gz")) + [ex / "screw_p1.jsonl.gz"]:
+        rec = open_recording(p)
+        truths = []
+
+        def chunks():
+            for c in rec.chunks():
+                truths.append(c.truth)
+                yield c
+
+        for a in compute_attributes(rec.header, chunks(), RULES.thresholds):
+            ss.add_frames(a, truths.pop(0), rec.header.hands, RULES.canonical)
+    assert train_model(RULES, ss).tables == load_model(None, RULES).tables
