@@ -50,8 +50,28 @@ def test_reason_writes_facts_and_task_graph(tmp_path, capsys):
     assert all("." in r[1] and "." in r[2] for r in rows)     # object.connector on both sides
 
 
+def _edit_frame(L, fn):
+    d = json.loads(L[3])
+    fn(d)
+    return L[:3] + [json.dumps(d)] + L[4:]
+
+
+def _set_left(key, value):
+    def fn(d):
+        d["hands"]["left"][key] = value
+    return fn
+
+
 BAD = {
     "not json": lambda L: L[:3] + ["{this is not json"] + L[4:],
+    "zero quaternion": lambda L: _edit_frame(L, _set_left("quat", [0, 0, 0, 0])),
+    "grip 2": lambda L: _edit_frame(L, _set_left("grip", 2)),
+    "grip true": lambda L: _edit_frame(L, _set_left("grip", True)),
+    "short vector": lambda L: _edit_frame(L, _set_left("pos", [0, 1])),
+    "unknown object": lambda L: _edit_frame(L, lambda d: d.setdefault("objects", {}).update(
+        {"ghost": {"pos": [0, 0, 0], "quat": [0, 0, 0, 1]}})),
+    "missing hand": lambda L: _edit_frame(L, lambda d: d["hands"].pop("right")),
+    "infinite": lambda L: L[:3] + [L[3].replace('"t":', '"t": 1e999, "x":', 1)] + L[4:],
     "nan": lambda L: L[:3] + [L[3].replace('"t":', '"t": NaN, "x":', 1)] + L[4:],
     "time back": lambda L: L[:3] + [L[5]] + L[4:],
     "binary": lambda L: L[:3] + ["\x00\x01\x02garbage"] + L[4:],
@@ -214,3 +234,23 @@ def test_segment_scores_never_join_two_recordings():
     assert one.segments["left"].truth_segments == 1
     assert two.segments["left"].truth_segments == 2
     assert two.segments["left"].edit == 100.0
+
+
+@pytest.mark.parametrize("case", ["version", "gzip", "empty"])
+def test_bad_files_are_refused_whole(tmp_path, capsys, case):
+    rec = tmp_path / "bad.jsonl"
+    L = lines_of(EX)
+    if case == "version":
+        rec.write_text("\n".join([L[0].replace('"version":1', '"version":2')] + L[1:20]) + "\n")
+        where = "line 1"
+    elif case == "gzip":
+        data = (EXAMPLES / "truss_p1.jsonl.gz").read_bytes()
+        rec.write_bytes(data[:200] + b"\x00garbage" * 50 + data[900:2000])
+        where = "bad.jsonl"
+    else:
+        rec.write_text("")
+        where = "bad.jsonl"
+    out = tmp_path / "labels.csv"
+    code, _, err = run(capsys, "reason", str(rec), "--frames", str(out))
+    assert code == 2 and err.count("\n") == 1 and where in err and "Traceback" not in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.jsonl"]
