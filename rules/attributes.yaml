@@ -17,7 +17,7 @@ thresholds:
   onset_floor: 0.005      # m/s: below this the speed is rest, not a rising movement
   onset_max_back: 0.40    # s: how far back before a recognised movement its onset is looked for
   # ObjectActedOn (table 1: the object the hand approaches, distance -> 0).
-  acted_on_radius: 0.60   # m from the hand to the object's box
+  acted_on_radius: 1.00   # m from the hand to the object's box: a reach can start an arm's length away
   approach_speed: 0.02    # m/s the distance must shrink by for the hand to be approaching
   acted_on_hold: 0.30     # m: a hand that has approached an object and stays this close keeps acting on it
   recede_speed: 0.05      # m/s: ... unless it moves away from it faster than this

@@ -157,3 +157,17 @@ def test_batch_and_streaming_are_identical(size, monkeypatch):
         a, s = batch(c, size), streaming(c)
         for k in a:
             assert np.array_equal(a[k], s[k], equal_nan=True), k
+
+
+def test_a_long_reach_acts_on_its_target_from_the_start():
+    # an arm's length (0.9 m) from the part, the hand sets off towards it
+    n = 150
+    top = np.array([0.5, 0.0, 0.965])
+    hp = np.zeros((n, 2, 3))
+    hp[:, 1] = [0.3, -0.6, 1.0]
+    hp[:120, 0] = min_jerk(top + [-0.9, 0.0, 0.0], top, 120)
+    hp[120:, 0] = top
+    a = batch(scene(n, hp))
+    moving = np.flatnonzero(a["moving"][:, 0])
+    assert len(moving) > 60
+    assert (a["acted_on"][moving, 0] == 0).all()
