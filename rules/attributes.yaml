@@ -23,7 +23,7 @@ thresholds:
   recede_speed: 0.05      # m/s: ... unless it moves away from it faster than this
   # ObjectInHand when a recording has no `held` field (spec): the nearest
   # object within this distance of the hand, when the grip closes.
-  grasp_radius: 0.06      # m from the hand to the object's box
+  grasp_radius: 0.10      # m from the hand (its tracked point) to the object's box
   # ObjectDistance (table 3): close when the held objects are nearer than alpha.
   alpha: 0.10             # m, between the nearest connectors (object centres when there are none)
   # Connect-flag (equations 1 and 2), when a recording has no `connectable` field.
