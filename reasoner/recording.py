@@ -374,31 +374,25 @@ class _Names:
             out.append(-1 if v is None else self.obj(v, f"held.{h}"))
         return tuple(out)
 
-    def contacts(self, contacts) -> frozenset:
-        out = set()
-        for k, pair in enumerate(contacts):
-            f = f"contacts[{k}]"
-            if not isinstance(pair, (list, tuple)) or len(pair) != 2:
-                raise _Bad(f, "expected a pair of object ids")
-            i = self.obj(pair[0], f + "[0]")
-            j = self.obj(pair[1], f + "[1]")
-            if i == j:
-                raise _Bad(f, f"object {pair[0]!r} paired with itself")
-            out.add((i, j) if i < j else (j, i))
-        return frozenset(out)
-
-    def connectable(self, pairs) -> frozenset:
+    def _pairs(self, pairs, field: str, parse, what: str) -> frozenset:
+        """Unordered pairs of distinct ids, each parsed by ``parse`` (object or connector)."""
         out = set()
         for k, pair in enumerate(pairs):
-            f = f"connectable[{k}]"
+            f = f"{field}[{k}]"
             if not isinstance(pair, (list, tuple)) or len(pair) != 2:
-                raise _Bad(f, "expected a pair of 'object.connector' strings")
-            a = self.conn(pair[0], f + "[0]")
-            b = self.conn(pair[1], f + "[1]")
+                raise _Bad(f, f"expected a pair of {what}")
+            a = parse(pair[0], f + "[0]")
+            b = parse(pair[1], f + "[1]")
             if a == b:
-                raise _Bad(f, f"connector {pair[0]!r} paired with itself")
+                raise _Bad(f, f"{pair[0]!r} paired with itself")
             out.add((a, b) if a < b else (b, a))
         return frozenset(out)
+
+    def contacts(self, contacts) -> frozenset:
+        return self._pairs(contacts, "contacts", self.obj, "object ids")
+
+    def connectable(self, pairs) -> frozenset:
+        return self._pairs(pairs, "connectable", self.conn, "'object.connector' strings")
 
     def events(self, events) -> list:
         for k, ev in enumerate(events):
