@@ -126,45 +126,22 @@ def reason(path, model: ActivityModel, *, allow_truncated: bool = False,
     acc = {k: [] for k in ("t", "line", "hand", "both", "in_hand", "acted")}
     truth_q: deque = deque()
     truth_all: list = []
-    has_truth = [False]
+    has_truth = False
     names = model.classes + [None]
     sink = _FramesCsv(frames_csv, header, model.classes) if frames_csv else None
-    done = [0]
 
     def chunks():
         for c in rec.chunks():
             truth_q.append(c.truth)
             yield c
 
-    pairs = onset_pairs(rules, model.classes)
-    max_back = int(round(rules.thresholds["onset_max_back"] * header.rate_hz))
-    floor = rules.thresholds["onset_floor"]
-
-    def refined():
-        """Chunks with their labels, each held back until the onsets after it are known."""
-        pending: deque = deque()
-        for a in compute_attributes(header, chunks(), rules.thresholds, engine):
-            hc, bc = model.label_codes(a)
-            pending.append((a, hc, bc))
-            tail = sum(len(p[0]) for p in pending) - len(a)
-            codes = np.concatenate([p[1] for p in pending])
-            speed = np.concatenate([p[0].speed for p in pending])
-            for h in range(H):
-                refine_onsets(codes[:, h], speed[:, h], pairs, floor, max_back, start=tail)
-            pos = 0
-            for p in pending:
-                p[1][:] = codes[pos:pos + len(p[0])]
-                pos += len(p[0])
-            while len(pending) > 1 and sum(len(p[0]) for p in list(pending)[1:]) >= max_back:
-                yield pending.popleft()
-        while pending:
-            yield pending.popleft()
-
     def labelled():
-        for a, hc, bc in refined():
+        nonlocal has_truth
+        done = 0
+        attrs = compute_attributes(header, chunks(), rules.thresholds, engine)
+        for a, hc, bc in _refined(attrs, model, header):
             tr = truth_q.popleft()
-            if any(x is not None for x in tr):
-                has_truth[0] = True
+            has_truth = has_truth or any(x is not None for x in tr)
             truth_all.extend(tr)
             acc["t"].append(a.t)
             acc["line"].append(a.line)
@@ -174,20 +151,14 @@ def reason(path, model: ActivityModel, *, allow_truncated: bool = False,
             acc["acted"].append(a.acted_on.astype(np.int16))
             if sink is not None:
                 sink.write(a, hc, bc)
-            done[0] += len(a)
+            done += len(a)
             if progress is not None:
-                progress(done[0])
+                progress(done)
             yield a, hc, bc
 
-    result_box: dict = {}
-
-    class _LazySegments:
-        def __iter__(self):
-            return iter(result_box["result"].segments)
-
     def finish() -> ReasonResult:
-        cat = {k: (np.concatenate(v) if v else None) for k, v in acc.items()}
-        n = 0 if cat["t"] is None else len(cat["t"])
+        n = sum(len(x) for x in acc["t"])
+        cat = {k: (np.concatenate(v) if n else None) for k, v in acc.items()}
         t = cat["t"] if n else np.zeros(0)
         hand = cat["hand"] if n else np.zeros((0, H), np.int16)
         both = cat["both"] if n else np.zeros(0, np.int16)
@@ -196,34 +167,41 @@ def reason(path, model: ActivityModel, *, allow_truncated: bool = False,
         segs = build_segments(t, hand, both, ih, ao, model.classes, header.hands,
                               tuple(o.id for o in header.objects), min_frames)
         truth = None
-        if has_truth[0]:
+        if has_truth:
             truth = {ch: [(tr or {}).get(ch) for tr in truth_all]
                      for ch in ("left", "right", "both")}
-        res = ReasonResult(header, rec.report, model.classes, t,
-                           cat["line"] if n else np.zeros(0, np.int64), hand, both, ih, ao, segs,
-                           list(engine.snaps), truth, str(path))
-        result_box["result"] = res
-        return res
+        return ReasonResult(header, rec.report, model.classes, t,
+                            cat["line"] if n else np.zeros(0, np.int64), hand, both, ih, ao, segs,
+                            list(engine.snaps), truth, str(path))
 
+    result = None
     try:
         if facts:
             from .facts import write_facts
-            pending: deque = deque()
+            labels: deque = deque()        # each chunk's labels, handed over in step
 
             def attrs_iter():
                 for a, hc, bc in labelled():
-                    pending.append({
+                    labels.append({
                         **{h: [names[c] for c in hc[:, k].tolist()] for k, h in enumerate(header.hands)},
                         "both": [names[c] for c in bc.tolist()]})
                     yield a
-                finish()
 
-            write_facts(facts, header, attrs_iter(), _Zipper(pending), _LazySegments(),
+            def labels_iter():
+                while labels:
+                    yield labels.popleft()
+
+            def segments_iter():           # asked for after every frame: the result is complete
+                nonlocal result
+                result = finish()
+                yield from result.segments
+
+            write_facts(facts, header, attrs_iter(), labels_iter(), segments_iter(),
                         rec_id or Path(str(path)).name.split(".")[0])
-            result = result_box.get("result") or finish()
         else:
             for _ in labelled():
                 pass
+        if result is None:
             result = finish()
         if sink is not None:
             sink.w.commit()
@@ -234,16 +212,35 @@ def reason(path, model: ActivityModel, *, allow_truncated: bool = False,
     return result
 
 
-class _Zipper:
-    """Labels of each attribute chunk, handed over as the facts writer asks for them."""
+def _refined(attrs, model: ActivityModel, header: Header):
+    """Attribute chunks with their labels, each held back until the onsets after it are known.
 
-    def __init__(self, pending: deque):
-        self.pending = pending
-
-    def __iter__(self):
-        return self
-
-    def __next__(self):
-        if not self.pending:
-            raise StopIteration
-        return self.pending.popleft()
+    A movement recognised at the start of one chunk may give its onset
+    frames back into the end of the chunk before (:func:`.onsets.refine_onsets`),
+    so a chunk is yielded once ``onset_max_back`` seconds of frames follow it.
+    """
+    rules = model.rules
+    pairs = onset_pairs(rules, model.classes)
+    max_back = int(round(rules.thresholds["onset_max_back"] * header.rate_hz))
+    floor = rules.thresholds["onset_floor"]
+    H = len(header.hands)
+    pending: deque = deque()
+    held = 0                                   # frames in ``pending``
+    for a in attrs:
+        hc, bc = model.label_codes(a)
+        pending.append((a, hc, bc))
+        tail = held
+        held += len(a)
+        codes = np.concatenate([p[1] for p in pending])
+        speed = np.concatenate([p[0].speed for p in pending])
+        for h in range(H):
+            refine_onsets(codes[:, h], speed[:, h], pairs, floor, max_back, start=tail)
+        pos = 0
+        for p in pending:
+            p[1][:] = codes[pos:pos + len(p[0])]
+            pos += len(p[0])
+        while len(pending) > 1 and held - len(pending[0][0]) >= max_back:
+            held -= len(pending[0][0])
+            yield pending.popleft()
+    while pending:
+        yield pending.popleft()
