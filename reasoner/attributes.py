@@ -199,7 +199,6 @@ class AttributeEngine:
     """
 
     def __init__(self, header: Header, thresholds: dict):
-        self.header = header
         self.th = dict(thresholds)
         self.geo = _Geometry(header)
         H = len(header.hands)
