@@ -2,8 +2,8 @@
 
 The task graph (thousands of steps) of the seeded one-hour sparse session
 (--quick: the 32,400-frame one), built in process with ``reason`` +
-``build_task_graph`` + ``task_graph_to_rdf``, loaded once into a pyoxigraph
-Store. Each query: ``run_query(store, text)`` median of up to 20 runs (after
+``build_task_graph``, loaded once into a pyoxigraph Store with ``load_store``
+(N-Triples written straight from the graph, one subject after another). Each query: ``run_query(store, text)`` median of up to 20 runs (after
 one warm-up; a query still running at its time limit is reported as TIMEOUT).
 Baseline, same run, same graph and query: rdflib's prepared query, result
 rows materialised, with the same time limit and RecursionError caught.
@@ -75,11 +75,11 @@ def build_graph(quick: bool, seed: int = 0):
     G = build_task_graph(res.segments, res.snaps, res.header, rec_id="bench")
     times["build_task_graph"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    g = task_graph_to_rdf(G, "bench")
-    times["task_graph_to_rdf (rdflib Graph)"] = time.perf_counter() - t0
+    store = load_store(G)
+    times["load_store(task graph): N-Triples written and bulk-loaded"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    store = load_store(g)
-    times["load_store (rdflib -> pyoxigraph)"] = time.perf_counter() - t0
+    g = task_graph_to_rdf(G, "bench")
+    times["baseline: task_graph_to_rdf (an rdflib Graph, for the rdflib runs)"] = time.perf_counter() - t0
     return frames, res, G, g, store, times
 
 

@@ -144,7 +144,9 @@ def load_store(source) -> ox.Store:
     """An in-memory pyoxigraph Store holding ``source``.
 
     ``source`` is a path (``.ttl``, ``.nt``, ``.nq``, ``.trig``, ``.rdf``,
-    ``.owl``), an rdflib Graph, or a Store (returned as it is).
+    ``.owl``), an rdflib Graph, a task graph (the :class:`networkx.DiGraph`
+    of :func:`~vrdemo.reasoner.taskgraph.build_task_graph`), or a Store
+    (returned as it is).
     """
     if isinstance(source, ox.Store):
         return source
@@ -162,15 +164,21 @@ def load_store(source) -> ox.Store:
             first = str(e).splitlines()[0] if str(e) else type(e).__name__
             raise QueryError(f"{path}: not RDF ({fmt.name}): {first}") from None
         return store
-    try:
-        from rdflib import Graph
-    except ImportError:     # pragma: no cover
-        Graph = ()
-    if isinstance(source, Graph):
-        data = source.serialize(format="nt", encoding="utf-8")
-        store.bulk_load(data, format=ox.RdfFormat.N_TRIPLES)
+    import networkx as nx
+    from rdflib import Graph
+    if isinstance(source, nx.DiGraph):
+        from .taskgraph import task_graph_rdf_text
+        store.bulk_load(task_graph_rdf_text(source, fmt="nt").encode("utf-8"), format=ox.RdfFormat.N_TRIPLES)
         return store
-    raise QueryError(f"cannot query a {type(source).__name__}: give an RDF file, an rdflib Graph or a Store")
+    if isinstance(source, Graph):
+        # rdflib writes in hash order; sorted lines keep each subject's triples
+        # together, and the store's lookups are about twice as fast for it
+        lines = source.serialize(format="nt", encoding="utf-8").splitlines()
+        lines.sort()
+        store.bulk_load(b"\n".join(lines) + b"\n", format=ox.RdfFormat.N_TRIPLES)
+        return store
+    raise QueryError(f"cannot query a {type(source).__name__}: give an RDF file, an rdflib Graph, "
+                     "a task graph or a Store")
 
 
 # --------------------------------------------------------------------------- terms
@@ -228,6 +236,7 @@ class _Shortener:
         self.by_len = sorted(prefixes.items(), key=lambda kv: -len(kv[1]))
         self.ns = dict(prefixes)
         self.memo: dict[str, str] = {}
+        self.cells: dict[str, str] = {}
 
     def iri(self, iri: str) -> str:
         cut = max(iri.rfind("#"), iri.rfind("/")) + 1
@@ -246,6 +255,38 @@ class _Shortener:
             if iri.startswith(ns):
                 return f"{p}:{iri[len(ns):]}"
         return f"<{iri}>"
+
+    def tsv(self, cell: str) -> str:
+        """A cell of SPARQL TSV results (a term in Turtle syntax) as a table cell."""
+        hit = self.cells.get(cell)
+        if hit is None:
+            hit = self.cells[cell] = self._tsv(cell)
+        return hit
+
+    def _tsv(self, cell: str) -> str:
+        if not cell:
+            return ""
+        c0 = cell[0]
+        if c0 == "<":
+            return self.iri(cell[1:-1])
+        if c0 == '"':
+            end = cell.rfind('"')
+            lex, suffix = cell[1:end], cell[end + 1:]
+            if "\\" in lex:
+                lex = _unescape(lex)
+            if suffix.startswith("@"):
+                return f"{lex}{suffix}"
+            if suffix[3:-1] in _FLOATS:
+                try:
+                    return f"{float(lex):.10g}"
+                except ValueError:
+                    return lex
+            return lex
+        if c0.isdigit() or c0 in "+-.":
+            if "." in cell or "e" in cell or "E" in cell:     # xsd:decimal or xsd:double
+                return f"{float(cell):.10g}"
+            return cell                                        # xsd:integer
+        return cell                                            # true, false, _:blank
 
     def __call__(self, term) -> str:
         if term is None:
@@ -266,16 +307,29 @@ class _Shortener:
         return str(term)
 
 
+_ECHAR = re.compile(r"\\(?:u([0-9A-Fa-f]{4})|U([0-9A-Fa-f]{8})|(.))")
+_ECHARS = {"t": "\t", "b": "\b", "n": "\n", "r": "\r", "f": "\f", '"': '"', "'": "'", "\\": "\\"}
+
+
+def _unescape(lex: str) -> str:
+    """A Turtle string's escapes (``\\n``, ``\\"``, ``\\u00e9`` ...) decoded."""
+    def one(m):
+        u4, u8, ch = m.groups()
+        if u4 or u8:
+            return chr(int(u4 or u8, 16))
+        return _ECHARS.get(ch, ch)
+    return _ECHAR.sub(one, lex)
+
+
 def _short(term, prefixes: Mapping[str, str]) -> str:
     return _Shortener(prefixes)(term)
 
 
 def _table(rows: list[list[str]], header: list[str]) -> str:
     widths = [max([len(h)] + [len(r[k]) for r in rows]) for k, h in enumerate(header)]
-    def fmt(cells):
-        return "  ".join(c.ljust(w) for c, w in zip(cells, widths)).rstrip()
-    lines = [fmt(header), "  ".join("-" * w for w in widths)]
-    lines += [fmt(r) for r in rows]
+    fmt = "  ".join(f"{{:<{w}}}" for w in widths).format
+    lines = [fmt(*header).rstrip(), "  ".join("-" * w for w in widths)]
+    lines += [fmt(*r).rstrip() for r in rows]
     lines.append(f"({len(rows)} row{'s' if len(rows) != 1 else ''})")
     return "\n".join(lines) + "\n"
 
@@ -349,8 +403,12 @@ def run_query(source, query: str, fmt: str = "table", bindings: Mapping[str, obj
     if fmt != "table":
         return result.serialize(format=_RESULTS[fmt]).decode("utf-8")
     names = [v.value for v in result.variables]
-    short = _Shortener(prefixes)
-    rows = [[short(sol[k]) for k in range(len(names))] for sol in result]
+    # SPARQL TSV is written by the engine in one go; turning its cells into
+    # table cells (memoised: results repeat the same terms) is about four
+    # times faster than reading each solution's terms from Python
+    lines = result.serialize(format=ox.QueryResultsFormat.TSV).decode("utf-8").split("\n")
+    cell = _Shortener(prefixes).tsv
+    rows = [[cell(c) for c in line.split("\t")] for line in lines[1:-1]]
     return _table(rows, names)
 
 

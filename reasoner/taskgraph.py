@@ -24,18 +24,18 @@ from __future__ import annotations
 
 import json
 import os
-import re
 from collections import defaultdict
 from typing import Sequence
 
 import networkx as nx
+from rdflib import RDFS
 
-from .facts import activity_iri, resource_iri
+from .facts import _PREFIXES, _Syntax, _subject, activity_iri, resource_iri
 from .namespace import DATA, VR
 from .records import Header, Segment
 
 __all__ = ["IDLE_ACTIVITIES", "build_task_graph", "merge_task_graphs", "task_graph_to_rdf",
-           "task_graph_to_dot", "write_task_graph", "rdf_to_turtle", "transitive_reduction", "TaskGraphError"]
+           "task_graph_to_dot", "write_task_graph", "task_graph_rdf_text", "transitive_reduction", "TaskGraphError"]
 
 #: Activities that are not steps.
 IDLE_ACTIVITIES = frozenset({"Idle", "TwoHandIdle"})
@@ -320,6 +320,113 @@ def transitive_reduction(G: nx.DiGraph) -> nx.DiGraph:
 
 # --------------------------------------------------------------------------- exports
 
+def _rdf_blocks(G: nx.DiGraph, rec: str, syn: _Syntax):
+    """The task graph's triples as ``(subject, [(predicate, object), ...])``, one block per subject.
+
+    Steps come in index order, each with all its own triples; the objects,
+    connectors and effects they mention follow. A store loaded in this order
+    keeps a subject's triples together, which makes its lookups several times
+    faster than a store loaded in hash order (``load_store``).
+    """
+    V = syn.vr
+    a = syn.rdf_type()
+    P = {name: V(VR[name]) for name in (
+        "step", "activity", "label", "index", "channel", "demonstrations", "hand", "holds", "actsOn",
+        "involves", "startTime", "endTime", "duration", "startFrame", "endFrame", "segment", "effect",
+        "time", "joins", "next", "dependsOn", "objectType", "hasConnector")}
+    label = syn.vr(RDFS.label)
+    T_STEP, T_EFFECT, T_SNAP, T_OBJ, T_CONN = (V(VR[c]) for c in ("TaskStep", "Effect", "Snap",
+                                                                   "PhysicalObject", "Connector"))
+    types = G.graph.get("object_types", {})
+    tg = syn.iri(resource_iri(rec, "taskgraph"))
+    objects: dict[str, list] = {}          # object id -> its pairs, in first-mention order
+    connectors: dict[str, list] = {}
+    later: list = []                       # effect blocks
+
+    def obj(oid):
+        o = syn.iri(resource_iri(rec, "object", oid))
+        if oid not in objects:
+            pairs = [(a, T_OBJ), (label, syn.string(oid))]
+            if oid in types:
+                pairs.append((P["objectType"], syn.string(types[oid])))
+            objects[oid] = pairs
+        return o
+
+    nodes = sorted(G.nodes(data=True), key=lambda nd: nd[1]["index"])
+    iri = {n: syn.iri(resource_iri(rec, "step", str(d["index"]))) for n, d in nodes}
+    out_next: dict = defaultdict(list)
+    out_dep: dict = defaultdict(list)
+    for u, v, e in G.edges(data=True):
+        if e.get("next"):
+            out_next[u].append(iri[v])
+        if e.get("depends"):
+            out_dep[v].append(iri[u])
+    yield tg, ([(a, V(VR.TaskGraph)), (P["demonstrations"], syn.integer(int(G.graph.get("demonstrations", 1))))]
+               + [(P["step"], iri[n]) for n, _ in nodes])
+    for n, d in nodes:
+        s = iri[n]
+        pairs = [(a, T_STEP), (P["activity"], V(activity_iri(d["activity"], d.get("channel", "left")))),
+                 (P["label"], syn.string(d["activity"])), (P["index"], syn.integer(int(d["index"]))),
+                 (P["channel"], syn.string(d.get("channel", "any"))),
+                 (P["demonstrations"], syn.integer(int(d.get("demonstrations", 1))))]
+        pairs += [(P["hand"], syn.iri(resource_iri(rec, "hand", h))) for h in d.get("hands", [])]
+        if d.get("object"):
+            pairs.append((P["holds"], obj(d["object"])))
+        if d.get("target"):
+            pairs.append((P["actsOn"], obj(d["target"])))
+        pairs += [(P["involves"], obj(o)) for o in d.get("objects", [])]
+        t0, t1 = d.get("t_start"), d.get("t_end")
+        if t0 is not None:
+            pairs.append((P["startTime"], syn.double(float(t0))))
+        if t1 is not None:
+            pairs.append((P["endTime"], syn.double(float(t1))))
+        if t0 is not None and t1 is not None:
+            pairs.append((P["duration"], syn.double(float(t1) - float(t0))))
+        if d.get("start") is not None:
+            pairs += [(P["startFrame"], syn.integer(int(d["start"]))), (P["endFrame"], syn.integer(int(d["end"])))]
+        if d.get("segment") is not None:
+            pairs.append((P["segment"], syn.iri(resource_iri(rec, "segment", str(d["segment"])))))
+        for j, e in enumerate(d.get("effects", [])):
+            ef = syn.iri(resource_iri(rec, "step", str(d["index"]), "effect", str(j)))
+            pairs.append((P["effect"], ef))
+            ep = [(a, T_EFFECT)] + ([(a, T_SNAP)] if e.get("type") == "snap" else [])
+            if e.get("t") is not None:
+                ep.append((P["time"], syn.double(float(e["t"]))))
+            for c in e.get("connectors", []):
+                ci = syn.iri(resource_iri(rec, "connector", c))
+                ep.append((P["joins"], ci))
+                connectors.setdefault(c, [(a, T_CONN), (label, syn.string(c))])
+                owner = c.rsplit(".", 1)[0]
+                if owner in d.get("objects", []):
+                    obj(owner)
+                    if (P["hasConnector"], ci) not in objects[owner]:
+                        objects[owner].append((P["hasConnector"], ci))
+            later.append((ef, ep))
+        pairs += [(P["next"], o) for o in out_next.get(n, ())]
+        pairs += [(P["dependsOn"], o) for o in out_dep.get(n, ())]
+        yield s, pairs
+    yield from later
+    for oid, pairs in objects.items():
+        yield syn.iri(resource_iri(rec, "object", oid)), pairs
+    for c, pairs in connectors.items():
+        yield syn.iri(resource_iri(rec, "connector", c)), pairs
+
+
+def task_graph_rdf_text(G: nx.DiGraph, rec_id: str | None = None, fmt: str = "nt") -> str:
+    """The task graph as N-Triples (``fmt="nt"``) or Turtle (``"ttl"``) text.
+
+    Written directly, one subject after another: linear in the size of the
+    graph (a 10,000-step graph of 200,000 triples takes well under a second,
+    where building an rdflib Graph of it takes several).
+    """
+    if fmt not in ("nt", "ttl"):
+        raise TaskGraphError(f"unknown RDF format {fmt!r} (use nt or ttl)")
+    syn = _Syntax(turtle=fmt == "ttl")
+    rec = rec_id or G.graph.get("rec_id", "demo")
+    body = "".join(_subject(syn, s, pairs) for s, pairs in _rdf_blocks(G, rec, syn))
+    return (_PREFIXES + body) if syn.turtle else body
+
+
 def task_graph_to_rdf(G: nx.DiGraph, rec_id: str | None = None):
     """The task graph as an rdflib Graph in the ontology's terms.
 
@@ -328,119 +435,20 @@ def task_graph_to_rdf(G: nx.DiGraph, rec_id: str | None = None):
     ``vr:channel``, ``vr:hand``, ``vr:holds``, ``vr:actsOn``,
     ``vr:involves``, times, ``vr:segment``, ``vr:demonstrations``,
     ``vr:effect`` (a ``vr:Snap`` that ``vr:joins`` two connectors); edges
-    become ``vr:next`` and ``vr:dependsOn``.
+    become ``vr:next`` and ``vr:dependsOn``. The same triples as
+    :func:`task_graph_rdf_text`, parsed.
 
     >>> g = task_graph_to_rdf(build_task_graph([Segment("left", "Take", 0, 1, 0.0, 1.0, "rod")]))
     >>> len(list(g.subjects(predicate=VR.activity, object=VR.Take)))
     1
     """
-    from rdflib import Graph, Literal, URIRef
-    from rdflib.namespace import RDF, RDFS, XSD
+    from rdflib import Graph
 
-    rec = rec_id or G.graph.get("rec_id", "demo")
     g = Graph()
     g.bind("vr", str(VR._NS))
     g.bind("data", str(DATA))
-    tg = URIRef(resource_iri(rec, "taskgraph"))
-    g.add((tg, RDF.type, VR.TaskGraph))
-    g.add((tg, VR.demonstrations, Literal(int(G.graph.get("demonstrations", 1)))))
-    types = G.graph.get("object_types", {})
-
-    def obj(oid):
-        o = URIRef(resource_iri(rec, "object", oid))
-        g.add((o, RDF.type, VR.PhysicalObject))
-        g.add((o, RDFS.label, Literal(oid)))
-        if oid in types:
-            g.add((o, VR.objectType, Literal(types[oid])))
-        return o
-
-    def dbl(x):
-        return Literal(float(x), datatype=XSD.double)
-
-    iri = {n: URIRef(resource_iri(rec, "step", str(d["index"]))) for n, d in G.nodes(data=True)}
-    for n, d in G.nodes(data=True):
-        s = iri[n]
-        g.add((tg, VR.step, s))
-        g.add((s, RDF.type, VR.TaskStep))
-        g.add((s, VR.activity, URIRef(activity_iri(d["activity"], d.get("channel", "left")))))
-        g.add((s, VR.label, Literal(d["activity"])))
-        g.add((s, VR.index, Literal(int(d["index"]))))
-        g.add((s, VR.channel, Literal(d.get("channel", "any"))))
-        g.add((s, VR.demonstrations, Literal(int(d.get("demonstrations", 1)))))
-        for h in d.get("hands", []):
-            g.add((s, VR.hand, URIRef(resource_iri(rec, "hand", h))))
-        if d.get("object"):
-            g.add((s, VR.holds, obj(d["object"])))
-        if d.get("target"):
-            g.add((s, VR.actsOn, obj(d["target"])))
-        for o in d.get("objects", []):
-            g.add((s, VR.involves, obj(o)))
-        if d.get("t_start") is not None:
-            g.add((s, VR.startTime, dbl(d["t_start"])))
-        if d.get("t_end") is not None:
-            g.add((s, VR.endTime, dbl(d["t_end"])))
-        if d.get("t_start") is not None and d.get("t_end") is not None:
-            g.add((s, VR.duration, dbl(d["t_end"] - d["t_start"])))
-        if d.get("start") is not None:
-            g.add((s, VR.startFrame, Literal(int(d["start"]))))
-            g.add((s, VR.endFrame, Literal(int(d["end"]))))
-        if d.get("segment") is not None:
-            g.add((s, VR.segment, URIRef(resource_iri(rec, "segment", str(d["segment"])))))
-        for j, e in enumerate(d.get("effects", [])):
-            ef = URIRef(resource_iri(rec, "step", str(d["index"]), "effect", str(j)))
-            g.add((s, VR.effect, ef))
-            g.add((ef, RDF.type, VR.Effect))
-            if e.get("type") == "snap":
-                g.add((ef, RDF.type, VR.Snap))
-            if e.get("t") is not None:
-                g.add((ef, VR.time, dbl(e["t"])))
-            for c in e.get("connectors", []):
-                ci = URIRef(resource_iri(rec, "connector", c))
-                g.add((ef, VR.joins, ci))
-                g.add((ci, RDF.type, VR.Connector))
-                g.add((ci, RDFS.label, Literal(c)))
-                owner = c.rsplit(".", 1)[0]
-                if owner in d.get("objects", []):
-                    g.add((obj(owner), VR.hasConnector, ci))
-    for u, v, e in G.edges(data=True):
-        if e.get("next"):
-            g.add((iri[u], VR.next, iri[v]))
-        if e.get("depends"):
-            g.add((iri[v], VR.dependsOn, iri[u]))
+    g.parse(data=task_graph_rdf_text(G, rec_id, "nt"), format="nt")
     return g
-
-
-def rdf_to_turtle(g) -> str:
-    """Turtle text of an rdflib Graph without blank nodes, one block per subject.
-
-    rdflib's Turtle serializer takes seconds for a few ten thousand triples;
-    this grouping writer is linear. ``vr:`` terms are prefixed names, other
-    IRIs are written in full.
-    """
-    from rdflib import Literal, URIRef
-    from rdflib.namespace import RDF
-
-    base = str(VR._NS)
-
-    def term(t):
-        if isinstance(t, URIRef):
-            s = str(t)
-            if s.startswith(base) and re.fullmatch(r"[A-Za-z_][\w-]*", s[len(base):]):
-                return "vr:" + s[len(base):]
-            return f"<{s}>"
-        if isinstance(t, Literal):
-            return t.n3()
-        return t.n3()
-
-    by_subject = defaultdict(list)
-    for s, p, o in g:
-        by_subject[s].append((p, o))
-    out = [f"@prefix vr: <{base}> .", f"@prefix data: <{DATA}> .", ""]
-    for s in sorted(by_subject):
-        pos = sorted(by_subject[s], key=lambda po: (po[0] != RDF.type, po[0], po[1]))
-        body = " ;\n    ".join(("a" if p == RDF.type else term(p)) + " " + term(o) for p, o in pos)
-        out.append(f"{term(s)} {body} .")
-    return "\n".join(out) + "\n"
 
 
 def _label(d) -> str:
@@ -563,9 +571,10 @@ def write_task_graph(G: nx.DiGraph, path) -> None:
     ext = os.path.splitext(path)[1].lower()
     if ext == ".ttl":
         with open(path, "w", encoding="utf-8") as f:
-            f.write(rdf_to_turtle(task_graph_to_rdf(G)))
+            f.write(task_graph_rdf_text(G, fmt="ttl"))
     elif ext == ".nt":
-        task_graph_to_rdf(G).serialize(path, format="nt", encoding="utf-8")
+        with open(path, "w", encoding="utf-8") as f:
+            f.write(task_graph_rdf_text(G, fmt="nt"))
     elif ext == ".graphml":
         nx.write_graphml(_graphml_ready(G), path)
     elif ext == ".dot":

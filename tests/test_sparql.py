@@ -146,3 +146,27 @@ def test_not_rdf_file_names_the_file(tmp_path):
         run_query(tmp_path / "missing.nt", "SELECT * { ?s ?p ?o }")
     with pytest.raises(QueryError, match="not an RDF file"):
         run_query(tmp_path / "data.csv", "SELECT * { ?s ?p ?o }")
+
+
+def test_table_cells_from_tsv_equal_the_terms_themselves():
+    # run_query builds table cells from the engine's TSV; they must read as
+    # the terms do (IRIs shortened, doubles and decimals as %.10g, escapes decoded)
+    import pyoxigraph as ox
+    from vrdemo.reasoner.sparql import DEFAULT_PREFIXES, _Shortener
+    values = ('1 -7 2.5 "3.25e2"^^xsd:double "1e-300"^^xsd:double "-INF"^^xsd:double '
+              '"tab\\there \\"q\\" back\\\\slash \\u00e9"  "hi"@en-GB true false <http://a/b#c> '
+              '<https://w3id.org/vrdemo/data/demo/step/3> vr:Take "5"^^<http://x/dt> "x"^^xsd:double ""')
+    q = f"SELECT ?v {{ {{ VALUES ?v {{ {values} UNDEF }} }} UNION {{ BIND(BNODE() AS ?v) }} }}"
+    store = ox.Store()
+    expected = [_Shortener(DEFAULT_PREFIXES)(sol["v"]) for sol in store.query(q, prefixes=DEFAULT_PREFIXES)]
+    got = run_query(store, q).splitlines()[2:-1]
+    assert [g.rstrip() for g in got[:-1]] == [e.rstrip() for e in expected[:-1]]
+    assert got[-1].startswith("_:") and expected[-1].startswith("_:")      # a fresh blank node each run
+    assert "tab\there \"q\" back\\slash é" in expected and "325" in expected and "vr:Take" in expected
+
+
+def test_a_task_graph_is_queried_as_it_is(graph):
+    segs, snaps, header = load_demo()
+    G = build_task_graph(segs, snaps, header)
+    for name in ("time_per_activity", "connectors_joined", "objects_in_order_taken"):
+        assert run_query(G, shipped_query(name)) == run_query(graph, shipped_query(name))

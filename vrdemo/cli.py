@@ -429,12 +429,11 @@ def cmd_query(args) -> int:
         raise UsageError("give a query, a shipped query's name, or --query-file")
     source = args.source
     if source.endswith((".jsonl", ".jsonl.gz")):
-        from vrdemo.reasoner.taskgraph import build_task_graph, task_graph_to_rdf
+        from vrdemo.reasoner.taskgraph import build_task_graph
         model = _model(args)
         res = _reason_one(args, model, source)
-        G = build_task_graph(res.segments, res.snaps, res.header,
-                             rec_id=Path(source).name.split(".")[0])
-        source = task_graph_to_rdf(G)
+        source = build_task_graph(res.segments, res.snaps, res.header,
+                                  rec_id=Path(source).name.split(".")[0])
     bindings = None
     if args.bind:
         bad = [b for b in args.bind if "=" not in b]
