@@ -52,6 +52,7 @@ _QUAT_EPS = 1e-6          # a quaternion shorter than this is "zero"
 _AXIS_EPS = 1e-9          # a connector axis shorter than this is "zero"
 _ORTHO_TOL = 1e-3         # |forward . up| allowed after normalisation
 _CACHE_MAX = 4096
+_LINES_PER_BLOCK = 16
 _BLOCK = 1 << 20
 _WS = b" \t\r\n"
 
@@ -506,17 +507,22 @@ def _build_decoder(names: _Names, extra_frame=(), extra_hand=(), extra_pose=()):
     Pose = _struct("Pose", [("pos", V3), ("quat", V4)], extra_pose)
     Hands = _struct("Hands", [(h, Hand) for h in names.hands])
     Objects = _struct("Objects", [(o, Pose | msgspec.UnsetType, _UNSET) for o in names.obj_ids])
-    Frame = _struct("Frame", [
-        ("t", float),
-        ("hands", Hands),
-        ("objects", Objects | None, None),
-        ("held", dict[str, str | None] | None, None),
-        ("contacts", list[tuple[str, str]] | None, None),
-        ("connectable", list[tuple[str, str]] | None, None),
-        ("events", list[dict[str, Any]] | None, None),
-        ("truth", dict[str, str | None] | None, None),
-    ], extra_frame)
-    return msgspec.json.Decoder(Frame)
+
+    def frame(objects):
+        return _struct("Frame", [
+            ("t", float),
+            ("hands", Hands),
+            ("objects", objects | None, None),
+            ("held", dict[str, str | None] | None, None),
+            ("contacts", list[tuple[str, str]] | None, None),
+            ("connectable", list[tuple[str, str]] | None, None),
+            ("events", list[dict[str, Any]] | None, None),
+            ("truth", dict[str, str | None] | None, None),
+        ], extra_frame)
+    # a line: objects as a struct, so an id the header does not declare fails
+    # to decode; a block: objects as a dict, which costs only the objects a
+    # line gives (ids are checked while the columns are built)
+    return msgspec.json.Decoder(frame(Objects)), msgspec.json.Decoder(list[frame(dict[str, Pose])])
 
 
 class _Batch:
@@ -529,11 +535,14 @@ class _Batch:
         self.hpos: list[float] = []
         self.hquat: list[float] = []
         self.grip: list[float] = []
-        self.opos: list[float] = []
-        self.oquat: list[float] = []
-        self.partial: dict[int, list[int]] = {}   # frame index -> present object indices
-        self.partial_rows: list[int] = []         # the same, flat, for one vectorised mask
-        self.partial_cells: list[int] = []        # row * O + object of every present object
+        # object poses: frames that give every object in header order, flat,
+        # and the rest cell by cell (row * O + object index)
+        self.full_rows: list[int] = []
+        self.full_pos: list[float] = []
+        self.full_quat: list[float] = []
+        self.cells: list[int] = []
+        self.cell_pos: list[float] = []
+        self.cell_quat: list[float] = []
         self.held: list = []
         self.contacts: list = []
         self.connectable: list = []
@@ -557,7 +566,7 @@ class _FrameReader:
         self.O = len(header.objects)
         self.unity = header.axes == "unity"
         self.extra = {"frame": set(), "hand": set(), "pose": set()}
-        self.decode = _build_decoder(self.names).decode
+        self.decode, self.decode_block = (d.decode for d in _build_decoder(self.names))
         self.last_t = -math.inf
         self.started = False                      # a frame was delivered
         self.carry_pos = np.full((self.O, 3), np.nan)
@@ -621,21 +630,21 @@ class _FrameReader:
             return e
         hl = _astuple(fr.f1)
         objs = fr.f2
+        row = len(b.t)
         if objs is not None:
             ol = _astuple(objs)
             if _UNSET in ol:
                 present = [i for i, p in enumerate(ol) if p is not _UNSET]
-                row = len(b.t)
-                b.partial[row] = present
-                b.partial_rows.append(row)
                 base = row * self.O
-                b.partial_cells.extend([base + i for i in present])
-                ol = [ol[i] for i in present]
-            b.opos.extend(_chain([p.f0 for p in ol]))
-            b.oquat.extend(_chain([p.f1 for p in ol]))
-        elif self.O:
-            b.partial[len(b.t)] = []
-            b.partial_rows.append(len(b.t))
+                b.cells.extend([base + i for i in present])
+                b.cell_pos.extend(_chain([ol[i].f0 for i in present]))
+                b.cell_quat.extend(_chain([ol[i].f1 for i in present]))
+            else:
+                b.full_rows.append(row)
+                b.full_pos.extend(_chain([p.f0 for p in ol]))
+                b.full_quat.extend(_chain([p.f1 for p in ol]))
+        elif not self.O:
+            b.full_rows.append(row)
         b.lines.append(line)
         b.raw.append(raw)
         b.t.append(fr.f0)
@@ -648,6 +657,68 @@ class _FrameReader:
         b.events.append(events if events is not None else [])
         b.truth.append(truth)
         return None
+
+    def add_block(self, b: _Batch, lines: list[int], raws: list[bytes]) -> bool:
+        """Decode a block of lines as one JSON array and add it to the batch by columns.
+
+        False, with the batch untouched, when any line of the block needs the
+        line-by-line path: it does not decode, names an unknown object or
+        hand, or has a field the header does not allow. That path then finds
+        the line and says what is wrong with it.
+        """
+        try:
+            frames = self.decode_block(b"[" + b",".join(raws) + b"]")
+        except (msgspec.DecodeError, msgspec.ValidationError):
+            return False
+        names, O = self.names, self.O
+        try:
+            held = _column([f.f3 for f in frames], self.held_cache, names.held, _items)
+            contacts = _column([f.f4 for f in frames], self.contacts_cache, names.contacts, tuple)
+            conn = _column([f.f5 for f in frames], self.conn_cache, names.connectable, tuple)
+            truth = _column([f.f7 for f in frames], self.truth_cache, names.truth, _items)
+            events = [f.f6 or [] for f in frames]
+            for ev in events:
+                if ev:
+                    names.events(ev)
+        except _Bad:
+            return False
+        oidx, ids = names.obj_index, names.obj_ids
+        full_rows, full = [], []
+        cells, cell_poses = [], []
+        try:
+            for row, f in enumerate(frames, len(b.t)):
+                objs = f.f2
+                if objs is None:
+                    if not O:
+                        full_rows.append(row)
+                elif len(objs) == O and tuple(objs) == ids:
+                    full_rows.append(row)
+                    full += objs.values()
+                else:
+                    base = row * O
+                    cells += [base + oidx[o] for o in objs]
+                    cell_poses += objs.values()
+        except KeyError:            # an object the header does not declare
+            return False
+        b.full_rows += full_rows
+        b.cells += cells
+        hands = [h for f in frames for h in _astuple(f.f1)]
+        b.lines += lines
+        b.raw += raws
+        b.t += [f.f0 for f in frames]
+        b.hpos += _chain([h.f0 for h in hands])
+        b.hquat += _chain([h.f1 for h in hands])
+        b.grip += [h.f2 for h in hands]
+        b.full_pos += _chain([p.f0 for p in full])
+        b.full_quat += _chain([p.f1 for p in full])
+        b.cell_pos += _chain([p.f0 for p in cell_poses])
+        b.cell_quat += _chain([p.f1 for p in cell_poses])
+        b.held += held
+        b.contacts += contacts
+        b.connectable += conn
+        b.events += events
+        b.truth += truth
+        return True
 
     def _learn(self, unknown: set[str]):
         """Record unknown fields and let the fast decoder accept them from now on."""
@@ -663,8 +734,8 @@ class _FrameReader:
                 self.extra[kind].add(name)
                 changed = True
         if changed:
-            self.decode = _build_decoder(self.names, self.extra["frame"], self.extra["hand"],
-                                         self.extra["pose"]).decode
+            self.decode, self.decode_block = (d.decode for d in _build_decoder(
+                self.names, self.extra["frame"], self.extra["hand"], self.extra["pose"]))
 
     # -- one chunk ------------------------------------------------------- #
     def finish(self, b: _Batch) -> Chunk | None:
@@ -676,20 +747,23 @@ class _FrameReader:
         hpos = np.array(b.hpos, dtype=np.float64).reshape(n, H, 3)
         hquat = np.array(b.hquat, dtype=np.float64).reshape(n, H, 4)
         grip = np.array(b.grip, dtype=np.float64).reshape(n, H)
-        opos_flat = np.array(b.opos, dtype=np.float64).reshape(-1, 3)
-        oquat_flat = np.array(b.oquat, dtype=np.float64).reshape(-1, 4)
-        if b.partial:
-            mask = np.ones((n, O), dtype=bool)
-            mask[b.partial_rows] = False
-            mask.reshape(-1)[b.partial_cells] = True
+        full_pos = np.array(b.full_pos, dtype=np.float64).reshape(-1, O, 3)
+        full_quat = np.array(b.full_quat, dtype=np.float64).reshape(-1, O, 4)
+        if len(b.full_rows) == n:
+            mask = None
+            opos, oquat = full_pos, full_quat
+        else:
+            mask = np.zeros((n, O), dtype=bool)
             opos = np.full((n, O, 3), np.nan)
             oquat = np.full((n, O, 4), np.nan)
-            opos[mask] = opos_flat
-            oquat[mask] = oquat_flat
-        else:
-            mask = None
-            opos = opos_flat.reshape(n, O, 3)
-            oquat = oquat_flat.reshape(n, O, 4)
+            if b.full_rows:
+                mask[b.full_rows] = True
+                opos[b.full_rows] = full_pos
+                oquat[b.full_rows] = full_quat
+            if b.cells:
+                mask.reshape(-1)[b.cells] = True
+                opos.reshape(-1, 3)[b.cells] = np.array(b.cell_pos, dtype=np.float64).reshape(-1, 3)
+                oquat.reshape(-1, 4)[b.cells] = np.array(b.cell_quat, dtype=np.float64).reshape(-1, 4)
 
         # numbers: finite, quaternions not zero, grip 0/1 --------------------
         hn = np.sqrt(np.einsum("nhk,nhk->nh", hquat, hquat))
@@ -770,6 +844,29 @@ class _FrameReader:
                      events=b.events, truth=b.truth)
 
 
+def _items(d: dict) -> tuple:
+    return tuple(d.items())
+
+
+def _column(values: list, cache: dict, convert, key) -> list:
+    """``convert`` of every value (None stays None), remembered by ``key(value)``.
+
+    Consecutive frames mostly repeat the value before, which is checked first.
+    """
+    out = []
+    push = out.append
+    prev, prev_r = None, None
+    for v in values:
+        if v is None:
+            push(None)
+        elif v == prev:
+            push(prev_r)
+        else:
+            prev, prev_r = v, _cached(cache, key(v), convert, v)
+            push(prev_r)
+    return out
+
+
 def _cached(cache: dict, key, convert, value):
     """``convert(value)``, remembered by ``key``: frames repeat the same few held/contact sets."""
     v = cache.get(key)
@@ -841,6 +938,51 @@ def iter_chunks(lines: Iterable[bytes | str], header: Header, report: ReadReport
     rd = _FrameReader(header, report, path, skip_bad_frames)
     b = _Batch()
     pending: tuple[int, _Bad] | None = None     # a non-JSON line: truncated if it is the last
+
+    def line_by_line(block_lines, block_raw):
+        """The careful path: every line on its own, errors found and said."""
+        nonlocal b, pending
+        for line, raw in zip(block_lines, block_raw):
+            if pending is not None:
+                pl, pe = pending
+                pending = None
+                if not skip_bad_frames:
+                    c = rd.finish(b)
+                    b = _Batch()
+                    if c is not None:
+                        yield c
+                rd.bad(pl, pe.field, pe.reason)
+            err = rd.add(b, line, raw)
+            if err is not None:
+                if err.not_json:
+                    pending = (line, err)
+                    continue
+                if not skip_bad_frames:
+                    c = rd.finish(b)
+                    b = _Batch()
+                    if c is not None:
+                        yield c
+                rd.bad(line, err.field, err.reason)
+
+    def flush(block_lines, block_raw):
+        """Add a block of lines (decoded at once when every line is sound); a full batch is a chunk."""
+        nonlocal b
+        if pending is not None or not rd.add_block(b, block_lines, block_raw):
+            yield from line_by_line(block_lines, block_raw)
+        if len(b) >= chunk_frames:
+            c = rd.finish(b)
+            b = _Batch()
+            report.skipped.sort(key=lambda s: s.line)
+            if c is not None:
+                yield c
+
+    # blocks of 16 lines: one decode call for many lines, and few enough that
+    # their frames are still in the CPU cache when the columns are built
+    # (measured: 16 to 32 lines read fastest, 1,024 as slowly as one line at
+    # a time); a block never takes the batch past ``chunk_frames``
+    blk_lines: list[int] = []
+    blk_raw: list[bytes] = []
+    limit = min(_LINES_PER_BLOCK, chunk_frames)
     line = start_line - 1
     for raw in lines:
         line += 1
@@ -848,32 +990,14 @@ def iter_chunks(lines: Iterable[bytes | str], header: Header, report: ReadReport
             raw = raw.encode("utf-8", "surrogateescape")
         if not raw or (raw[0] in _WS and not raw.strip()):
             continue
-        if pending is not None:
-            pl, pe = pending
-            pending = None
-            if not skip_bad_frames:
-                c = rd.finish(b)
-                b = _Batch()
-                if c is not None:
-                    yield c
-            rd.bad(pl, pe.field, pe.reason)
-        err = rd.add(b, line, raw)
-        if err is not None:
-            if err.not_json:
-                pending = (line, err)
-                continue
-            if not skip_bad_frames:
-                c = rd.finish(b)
-                b = _Batch()
-                if c is not None:
-                    yield c
-            rd.bad(line, err.field, err.reason)
-        if len(b) >= chunk_frames:
-            c = rd.finish(b)
-            b = _Batch()
-            report.skipped.sort(key=lambda s: s.line)
-            if c is not None:
-                yield c
+        blk_lines.append(line)
+        blk_raw.append(raw)
+        if len(blk_raw) >= limit:
+            yield from flush(blk_lines, blk_raw)
+            blk_lines, blk_raw = [], []
+            limit = min(_LINES_PER_BLOCK, chunk_frames - len(b))
+    if blk_raw:
+        yield from flush(blk_lines, blk_raw)
     c = rd.finish(b)
     report.skipped.sort(key=lambda s: s.line)
     if c is not None:

@@ -181,6 +181,63 @@ def test_chunk_boundaries_do_not_change_results(tmp_path):
     assert [len(x) for x in rec.chunks()] == [5, 5, 5, 5, 3]
 
 
+def _mixed_frames(n=300, seed=3):
+    """Frames with everything a block must turn into columns: objects left out,
+    given out of header order or not at all, held/contacts/connectable/truth
+    that change now and then, events, integer coordinates."""
+    rng = np.random.default_rng(seed)
+    fr = []
+    for k in range(n):
+        f = frame(k / 90)
+        f["objects"]["rod_1"]["pos"] = rng.random(3).round(5).tolist()
+        if k % 3 == 1:
+            del f["objects"]["node_1"]
+        elif k % 7 == 2:
+            f["objects"] = {"node_1": f["objects"]["node_1"], "rod_1": f["objects"]["rod_1"]}
+        elif k % 11 == 5:
+            del f["objects"]
+        if k % 5 == 0:
+            f["held"] = {"left": "rod_1"} if k % 10 else {"left": None, "right": "node_1"}
+            f["contacts"] = [["node_1", "rod_1"]] if k % 4 else []
+            f["connectable"] = [["node_1.c0", "rod_1.a"]]
+        if k % 13 == 0:
+            f["events"] = [{"type": "snap", "connectors": ["rod_1.a", "node_1.c0"]}]
+        f["truth"] = {"left": ["Reach", "Take"][(k // 20) % 2], "right": None, "both": None}
+        f["hands"]["right"]["pos"] = [1, 0, 1]
+        fr.append(f)
+    return fr
+
+
+def test_block_and_line_paths_agree(tmp_path, monkeypatch):
+    # a block of sound lines is decoded at once and built by columns; the
+    # line-by-line path must give the very same chunks
+    from vrdemo.reasoner import recording as R
+    p = write(tmp_path, _mixed_frames())
+    for cf in (1, 64, 4096):
+        _, fast, _ = read_recording(p, chunk_frames=cf)
+        with monkeypatch.context() as m:
+            m.setattr(R._FrameReader, "add_block", lambda self, b, lines, raws: False)
+            _, slow, _ = read_recording(p, chunk_frames=cf)
+        chunks_equal(fast, slow)
+    assert np.isnan(fast.obj_pos).sum() == 0               # forward filled
+    assert fast.held[0] == (-1, 1) and fast.held[5] == (0, -1)
+
+
+def test_a_bad_line_inside_a_block_is_found(tmp_path):
+    fr = _mixed_frames(200)
+    fr[150]["objects"]["rod_9"] = {"pos": [0, 0, 0], "quat": I}
+    err(tmp_path, fr, 152, "objects.rod_9")
+    fr = _mixed_frames(200)
+    fr[99]["held"] = {"left": "rod_7"}
+    err(tmp_path, fr, 101, "held.left")
+    fr = _mixed_frames(200)
+    fr[60]["hands"]["left"]["grip"] = 0.5
+    e = err(tmp_path, fr, 62, "hands.left.grip")
+    p = write(tmp_path, fr)
+    _, c, rep = read_recording(p, skip_bad_frames=True)
+    assert len(c) == 199 and [s.line for s in rep.skipped] == [62]
+
+
 def test_optional_fields(tmp_path):
     fr = frames(3)
     fr[1]["held"] = {"left": "rod_1", "right": None}
