@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["object_axes", "hand_object", "window_speeds", "pair_geometry", "prefix_push",
-           "acted_on_step", "boxes_overlap", "stream_frame", "warm_up"]
+           "acted_on_step", "boxes_overlap", "stream_frame", "place_objects", "forward_fill", "warm_up"]
 
 
 @njit(cache=True, error_model="numpy")
@@ -274,6 +274,46 @@ def boxes_overlap(pa, Aa, ha, pb, Ab, hb, margin, out):
 
 
 _WARM = False
+
+
+@njit(cache=True, error_model="numpy")
+def place_objects(full_rows, full_pos, full_quat, cells, cell_pos, cell_quat, opos, oquat, given):
+    """The reader's object poses of a chunk: whole rows and single cells put in place.
+
+    ``cells`` are ``row * O + object``; ``given`` (n, O) is set where a pose
+    was put. Places not given are left as they are (``forward_fill`` fills them).
+    """
+    O = opos.shape[1]
+    given[:] = False
+    for r in range(full_rows.shape[0]):
+        row = full_rows[r]
+        for o in range(O):
+            opos[row, o] = full_pos[r, o]
+            oquat[row, o] = full_quat[r, o]
+            given[row, o] = True
+    for c in range(cells.shape[0]):
+        row = cells[c] // O
+        o = cells[c] - row * O
+        opos[row, o] = cell_pos[c]
+        oquat[row, o] = cell_quat[c]
+        given[row, o] = True
+
+
+@njit(cache=True, error_model="numpy")
+def forward_fill(opos, oquat, given, carry_pos, carry_quat):
+    """Every pose not given repeats the one before it (``carry_*`` before the first row)."""
+    n, O = given.shape
+    for o in range(O):
+        last = -1
+        for row in range(n):
+            if given[row, o]:
+                last = row
+            elif last < 0:
+                opos[row, o] = carry_pos[o]
+                oquat[row, o] = carry_quat[o]
+            else:
+                opos[row, o] = opos[last, o]
+                oquat[row, o] = oquat[last, o]
 
 
 def warm_up():

@@ -38,6 +38,7 @@ from typing import Any, Iterable, Iterator
 import msgspec
 import numpy as np
 
+from . import kernels
 from .records import Chunk, Connector, Header, ObjectSpec, ReadReport, Skipped
 
 __all__ = ["RecordingError", "Recording", "open_recording", "read_recording",
@@ -747,37 +748,34 @@ class _FrameReader:
         hpos = np.array(b.hpos, dtype=np.float64).reshape(n, H, 3)
         hquat = np.array(b.hquat, dtype=np.float64).reshape(n, H, 4)
         grip = np.array(b.grip, dtype=np.float64).reshape(n, H)
-        full_pos = np.array(b.full_pos, dtype=np.float64).reshape(-1, O, 3)
-        full_quat = np.array(b.full_quat, dtype=np.float64).reshape(-1, O, 4)
-        if len(b.full_rows) == n:
-            mask = None
-            opos, oquat = full_pos, full_quat
-        else:
-            mask = np.zeros((n, O), dtype=bool)
-            opos = np.full((n, O, 3), np.nan)
-            oquat = np.full((n, O, 4), np.nan)
-            if b.full_rows:
-                mask[b.full_rows] = True
-                opos[b.full_rows] = full_pos
-                oquat[b.full_rows] = full_quat
-            if b.cells:
-                mask.reshape(-1)[b.cells] = True
-                opos.reshape(-1, 3)[b.cells] = np.array(b.cell_pos, dtype=np.float64).reshape(-1, 3)
-                oquat.reshape(-1, 4)[b.cells] = np.array(b.cell_quat, dtype=np.float64).reshape(-1, 4)
+        full_rows = np.array(b.full_rows, dtype=np.int64)
+        cells = np.array(b.cells, dtype=np.int64)
+        full_pos = np.array(b.full_pos, dtype=np.float64).reshape(len(full_rows), O, 3)
+        full_quat = np.array(b.full_quat, dtype=np.float64).reshape(len(full_rows), O, 4)
+        cell_pos = np.array(b.cell_pos, dtype=np.float64).reshape(len(cells), 3)
+        cell_quat = np.array(b.cell_quat, dtype=np.float64).reshape(len(cells), 4)
 
-        # numbers: finite, quaternions not zero, grip 0/1 --------------------
+        # numbers: finite, quaternions not zero, grip 0/1 (objects: only the poses given)
         hn = np.sqrt(np.einsum("nhk,nhk->nh", hquat, hquat))
-        on = np.sqrt(np.einsum("nok,nok->no", oquat, oquat))
+        fn = np.sqrt(np.einsum("nok,nok->no", full_quat, full_quat))
+        cn = np.sqrt(np.einsum("nk,nk->n", cell_quat, cell_quat))
         flag = ~np.isfinite(t)
         flag |= ~np.isfinite(hpos).all(axis=(1, 2))
         flag |= ~(hn >= _QUAT_EPS).all(axis=1)     # also catches NaN norms
         flag |= ~((grip == 0) | (grip == 1)).all(axis=1)
-        if mask is None:
-            flag |= ~np.isfinite(opos).all(axis=(1, 2))
-            flag |= ~(on >= _QUAT_EPS).all(axis=1)
+        flag[full_rows[~(np.isfinite(full_pos).all(axis=(1, 2)) & (fn >= _QUAT_EPS).all(axis=1))]] = True
+        flag[cells[~(np.isfinite(cell_pos).all(axis=1) & (cn >= _QUAT_EPS))] // max(O, 1)] = True
+        with np.errstate(divide="ignore", invalid="ignore"):     # bad frames are dropped below
+            full_quat /= fn[..., None]
+            cell_quat /= cn[:, None]
+        if len(full_rows) == n:
+            mask = None
+            opos, oquat = full_pos, full_quat
         else:
-            flag |= (~np.isfinite(opos).all(axis=2) & mask).any(axis=1)
-            flag |= (~(on >= _QUAT_EPS) & mask).any(axis=1)
+            mask = np.empty((n, O), dtype=bool)
+            opos = np.empty((n, O, 3))
+            oquat = np.empty((n, O, 4))
+            kernels.place_objects(full_rows, full_pos, full_quat, cells, cell_pos, cell_quat, opos, oquat, mask)
 
         # time strictly increasing, first frame complete ----------------------
         simple = (not flag.any() and t[0] > self.last_t and bool(np.all(np.diff(t) > 0))
@@ -810,7 +808,7 @@ class _FrameReader:
             if not keep.all():
                 idx = np.flatnonzero(keep)
                 t, hpos, hquat, grip = t[keep], hpos[keep], hquat[keep], grip[keep]
-                opos, oquat, hn, on = opos[keep], oquat[keep], hn[keep], on[keep]
+                opos, oquat, hn = opos[keep], oquat[keep], hn[keep]
                 if mask is not None:
                     mask = mask[keep]
                 pick = lambda xs: [xs[k] for k in idx]  # noqa: E731
@@ -820,15 +818,8 @@ class _FrameReader:
 
         # normalise, forward fill, convert axes --------------------------------
         hquat = hquat / hn[..., None]
-        if mask is not None:
-            on = np.where(mask, on, 1.0)
-        oquat = oquat / on[..., None]
         if mask is not None and not mask.all():
-            src = np.where(mask, np.arange(1, n + 1)[:, None], 0)
-            np.maximum.accumulate(src, axis=0, out=src)
-            cols = np.arange(O)[None, :]
-            opos = np.concatenate([self.carry_pos[None], opos])[src, cols]
-            oquat = np.concatenate([self.carry_quat[None], oquat])[src, cols]
+            kernels.forward_fill(opos, oquat, mask, self.carry_pos, self.carry_quat)
         if O:
             self.carry_pos = opos[-1].copy()
             self.carry_quat = oquat[-1].copy()

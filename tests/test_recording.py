@@ -558,3 +558,11 @@ def test_error_attributes(tmp_path):
     assert isinstance(e, ValueError)
     assert e.field == "hands.left.quat" and e.path.endswith("rec.jsonl")
     assert str(e) == f"{e.path}: line 4: hands.left.quat: zero quaternion"
+
+
+def test_a_header_without_objects(tmp_path):
+    h = dict(HEADER, objects=[])
+    fr = [{"t": k / 90, "hands": frame(0)["hands"]} for k in range(20)]
+    fr.append({"t": 1.0, "hands": frame(0)["hands"], "objects": {}})
+    _, c, rep = read_recording(write(tmp_path, fr, header=h))
+    assert len(c) == 21 and c.obj_pos.shape == (21, 0, 3) and rep.frames == 21
