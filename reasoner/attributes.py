@@ -390,44 +390,6 @@ def _hysteresis(on, off, prev: bool):
     return last_on > last_off
 
 
-def _acted_on(dist, approach, held, th, prev: int):
-    """ObjectActedOn of one hand over n frames.
-
-    The candidate of a frame is the nearest object within ``acted_on_radius``
-    that the hand approaches faster than ``approach_speed`` (never its own
-    object). The object acted on stays the same while the empty hand keeps
-    within ``acted_on_hold`` of it without moving away faster than
-    ``recede_speed`` -- unless a nearer candidate appears; otherwise it is
-    the frame's candidate (or none). Candidates are found with numpy; the
-    short scan that keeps the object is the same as the streaming form's.
-    """
-    n, O = dist.shape
-    out = np.full(n, -1, np.int32)
-    if O == 0 or n == 0:
-        return out
-    obj = np.arange(O)
-    ok = (dist < th["acted_on_radius"]) & (approach > th["approach_speed"]) & (obj != held[:, None])
-    masked = np.where(ok, dist, np.inf)
-    cand = np.where(ok.any(axis=1), np.argmin(masked, axis=1), -1)
-    hold, recede = th["acted_on_hold"], -th["recede_speed"]
-    cur = prev
-    if cur < 0 and not (cand >= 0).any():
-        return out
-    cl, hl = cand.tolist(), held.tolist()
-    for k in range(n):
-        c = cl[k]
-        if cur >= 0 and hl[k] < 0:
-            dc = dist[k, cur]
-            if dc < hold and approach[k, cur] > recede:
-                if c >= 0 and c != cur and dist[k, c] < dc:
-                    cur = c
-                out[k] = cur
-                continue
-        cur = c
-        out[k] = cur
-    return out
-
-
 def _batch_chunk(engine: AttributeEngine, tl: _HandTimeline, c: Chunk, half_w: float):
     n, H, th = len(c), engine.H, engine.th
     t = c.t
@@ -462,11 +424,14 @@ def _batch_chunk(engine: AttributeEngine, tl: _HandTimeline, c: Chunk, half_w: f
         on = (speed[:, h] > th["speed_on"]) | (angular[:, h] > th["angular_on"])
         off = (speed[:, h] <= th["speed_off"]) & (angular[:, h] <= th["angular_off"])
         out.moving[:, h] = _hysteresis(on, off, engine.moving[h])
-        out.acted_on[:, h] = _acted_on(dist[:, h], approach[:, h], held[:, h], th,
-                                       engine.acted[h])
+    acted = np.array(engine.acted, np.int64)
+    acted_out = np.empty((n, H), np.int64)
+    kernels.acted_on_run(dist, approach, held.astype(np.int64), acted, th["acted_on_radius"],
+                         th["approach_speed"], th["acted_on_hold"], th["recede_speed"], acted_out)
+    out.acted_on[:] = acted_out
     if n:
         engine.moving = [bool(v) for v in out.moving[-1]]
-        engine.acted = [int(v) for v in out.acted_on[-1]]
+        engine.acted = acted.tolist()
     out.both_moving[:] = out.moving.any(axis=1)
     # two hands: sub-assemblies change only at snap events, so walk runs between them
     keys, rows = [], []

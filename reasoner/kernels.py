@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["object_axes", "hand_object", "window_speeds", "pair_geometry", "prefix_push",
-           "acted_on_step", "boxes_overlap", "stream_frame", "place_objects", "forward_fill", "warm_up"]
+           "acted_on_step", "acted_on_run", "boxes_overlap", "stream_frame", "place_objects", "forward_fill", "warm_up"]
 
 
 @njit(cache=True, error_model="numpy")
@@ -232,6 +232,18 @@ def acted_on_step(dist, approach, held, acted, radius, approach_speed, hold, rec
 
 
 @njit(cache=True, error_model="numpy")
+def acted_on_run(dist, approach, held, acted, radius, approach_speed, hold, recede_speed, out):
+    """ObjectActedOn over n frames (the batch form): ``acted_on_step`` frame after frame.
+
+    ``dist``/``approach`` (n, H, O), ``held`` (n, H); ``acted`` (H,) is the
+    state before the first frame and is left at the last frame's; ``out`` (n, H).
+    """
+    for k in range(dist.shape[0]):
+        acted_on_step(dist[k], approach[k], held[k], acted, radius, approach_speed, hold, recede_speed)
+        out[k] = acted
+
+
+@njit(cache=True, error_model="numpy")
 def boxes_overlap(pa, Aa, ha, pb, Ab, hb, margin, out):
     """Separating-axis test of two oriented boxes over F frames.
 
@@ -303,17 +315,17 @@ def place_objects(full_rows, full_pos, full_quat, cells, cell_pos, cell_quat, op
 def forward_fill(opos, oquat, given, carry_pos, carry_quat):
     """Every pose not given repeats the one before it (``carry_*`` before the first row)."""
     n, O = given.shape
-    for o in range(O):
-        last = -1
-        for row in range(n):
-            if given[row, o]:
-                last = row
-            elif last < 0:
-                opos[row, o] = carry_pos[o]
-                oquat[row, o] = carry_quat[o]
-            else:
-                opos[row, o] = opos[last, o]
-                oquat[row, o] = oquat[last, o]
+    for o in range(O):                  # the first row from the carry
+        if n and not given[0, o]:
+            opos[0, o] = carry_pos[o]
+            oquat[0, o] = carry_quat[o]
+    for row in range(1, n):             # then each row from the (filled) row before
+        for o in range(O):
+            if not given[row, o]:
+                for k in range(3):
+                    opos[row, o, k] = opos[row - 1, o, k]
+                for k in range(4):
+                    oquat[row, o, k] = oquat[row - 1, o, k]
 
 
 def warm_up():
@@ -335,6 +347,8 @@ def warm_up():
                 np.zeros((H, 4)), np.zeros((H, 4)), np.ones(H), False)
     acted_on_step(np.zeros((H, O)), np.zeros((H, O)), np.full(H, -1, np.int64),
                   np.full(H, -1, np.int64), 1.0, 1.0, 1.0, 1.0)
+    acted_on_run(np.zeros((1, H, O)), np.zeros((1, H, O)), np.full((1, H), -1, np.int64),
+                 np.full(H, -1, np.int64), 1.0, 1.0, 1.0, 1.0, np.empty((1, H), np.int64))
     pair_geometry(np.zeros((1, 2, 3)), object_axes(np.repeat(q, 2, 0))[None],
                   np.array([0, 1], np.int64), np.zeros((2, 3, 3)), np.array([0, 1], np.int64),
                   0.1, 0.1, np.empty(1), np.empty(1, np.bool_))
