@@ -493,12 +493,13 @@ def _slow_frame(raw: bytes, names: _Names) -> tuple[dict, set[str]]:
 # Frames: fast path (msgspec structs built for the header)
 # --------------------------------------------------------------------------- #
 
-def _struct(name, fields, extra=()):
+def _struct(name, fields, extra=(), frozen=False):
     spec = list(fields) + [(k, msgspec.Raw, None) for k in sorted(extra)]
     # Struct attribute names must be identifiers; map them to the JSON names.
     attrs = [(f"f{i}",) + tuple(s[1:]) for i, s in enumerate(spec)]
     rename = {f"f{i}": s[0] for i, s in enumerate(spec)}
-    return msgspec.defstruct(name, attrs, rename=rename, forbid_unknown_fields=True, gc=False)
+    return msgspec.defstruct(name, attrs, rename=rename, forbid_unknown_fields=True, gc=False,
+                             frozen=frozen)
 
 
 def _build_decoder(names: _Names, extra_frame=(), extra_hand=(), extra_pose=()):
@@ -509,21 +510,35 @@ def _build_decoder(names: _Names, extra_frame=(), extra_hand=(), extra_pose=()):
     Hands = _struct("Hands", [(h, Hand) for h in names.hands])
     Objects = _struct("Objects", [(o, Pose | msgspec.UnsetType, _UNSET) for o in names.obj_ids])
 
-    def frame(objects):
-        return _struct("Frame", [
-            ("t", float),
-            ("hands", Hands),
-            ("objects", objects | None, None),
-            ("held", dict[str, str | None] | None, None),
-            ("contacts", list[tuple[str, str]] | None, None),
-            ("connectable", list[tuple[str, str]] | None, None),
-            ("events", list[dict[str, Any]] | None, None),
-            ("truth", dict[str, str | None] | None, None),
-        ], extra_frame)
-    # a line: objects as a struct, so an id the header does not declare fails
-    # to decode; a block: objects as a dict, which costs only the objects a
-    # line gives (ids are checked while the columns are built)
-    return msgspec.json.Decoder(frame(Objects)), msgspec.json.Decoder(list[frame(dict[str, Pose])])
+    line = _struct("Frame", [
+        ("t", float),
+        ("hands", Hands),
+        ("objects", Objects | None, None),
+        ("held", dict[str, str | None] | None, None),
+        ("contacts", list[tuple[str, str]] | None, None),
+        ("connectable", list[tuple[str, str]] | None, None),
+        ("events", list[dict[str, Any]] | None, None),
+        ("truth", dict[str, str | None] | None, None),
+    ], extra_frame)
+    # A block decodes objects as a dict, which costs only the objects a line
+    # gives (ids are checked while the columns are built), and the fields that
+    # repeat from frame to frame as hashable values (frozen structs, tuples),
+    # so that each frame's converted value is one dictionary lookup.
+    Held = _struct("Held", [(h, str | None, None) for h in names.hands], frozen=True)
+    Truth = _struct("Truth", [(k, str | None | msgspec.UnsetType, _UNSET) for k in (*names.hands, "both")],
+                    frozen=True)
+    Pairs = tuple[tuple[str, str], ...]
+    block = _struct("Frame", [
+        ("t", float),
+        ("hands", Hands),
+        ("objects", dict[str, Pose] | None, None),
+        ("held", Held | None, None),
+        ("contacts", Pairs | None, None),
+        ("connectable", Pairs | None, None),
+        ("events", list[dict[str, Any]] | None, None),
+        ("truth", Truth | None, None),
+    ], extra_frame)
+    return msgspec.json.Decoder(line), msgspec.json.Decoder(list[block])
 
 
 class _Batch:
@@ -576,6 +591,11 @@ class _FrameReader:
         self.contacts_cache: dict = {}
         self.conn_cache: dict = {}
         self.truth_cache: dict = {}
+        self.held_block_cache: dict = {}
+        self.truth_block_cache: dict = {}
+        keys = (*header.hands, "both")
+        self._held_of = lambda s: self.names.held(dict(zip(header.hands, _astuple(s))))
+        self._truth_of = lambda s: self.names.truth({k: v for k, v in zip(keys, _astuple(s)) if v is not _UNSET})
 
     # -- errors ---------------------------------------------------------- #
     def bad(self, line: int, field: str, reason: str):
@@ -673,10 +693,10 @@ class _FrameReader:
             return False
         names, O = self.names, self.O
         try:
-            held = _column([f.f3 for f in frames], self.held_cache, names.held, _items)
-            contacts = _column([f.f4 for f in frames], self.contacts_cache, names.contacts, tuple)
-            conn = _column([f.f5 for f in frames], self.conn_cache, names.connectable, tuple)
-            truth = _column([f.f7 for f in frames], self.truth_cache, names.truth, _items)
+            held = _column([f.f3 for f in frames], self.held_block_cache, self._held_of)
+            contacts = _column([f.f4 for f in frames], self.contacts_cache, names.contacts)
+            conn = _column([f.f5 for f in frames], self.conn_cache, names.connectable)
+            truth = _column([f.f7 for f in frames], self.truth_block_cache, self._truth_of)
             events = [f.f6 or [] for f in frames]
             for ev in events:
                 if ev:
@@ -835,26 +855,17 @@ class _FrameReader:
                      events=b.events, truth=b.truth)
 
 
-def _items(d: dict) -> tuple:
-    return tuple(d.items())
+_MISS = object()
 
 
-def _column(values: list, cache: dict, convert, key) -> list:
-    """``convert`` of every value (None stays None), remembered by ``key(value)``.
-
-    Consecutive frames mostly repeat the value before, which is checked first.
-    """
-    out = []
-    push = out.append
-    prev, prev_r = None, None
-    for v in values:
-        if v is None:
-            push(None)
-        elif v == prev:
-            push(prev_r)
-        else:
-            prev, prev_r = v, _cached(cache, key(v), convert, v)
-            push(prev_r)
+def _column(values: list, cache: dict, convert) -> list:
+    """``convert`` of every value (None stays None), each distinct (hashable) value converted once."""
+    get = cache.get
+    out = [None if v is None else get(v, _MISS) for v in values]
+    if _MISS in out:
+        for k, r in enumerate(out):
+            if r is _MISS:
+                out[k] = _cached(cache, values[k], convert, values[k])
     return out
 
 
@@ -921,6 +932,16 @@ def iter_chunks(lines: Iterable[bytes | str], header: Header, report: ReadReport
     ------
     RecordingError
     """
+    lines = iter(lines)
+    groups = iter(lambda: list(itertools.islice(lines, 4096)), [])
+    yield from _chunks(groups, header, report, start_line=start_line, allow_truncated=allow_truncated,
+                       skip_bad_frames=skip_bad_frames, chunk_frames=chunk_frames, path=path)
+
+
+def _chunks(groups: Iterable[list], header: Header, report: ReadReport | None, *, start_line: int,
+            allow_truncated: bool, skip_bad_frames: bool, chunk_frames: int,
+            path: str | None) -> Iterator[Chunk]:
+    """:func:`iter_chunks` over lists of consecutive lines (a file's blocks, say)."""
     if chunk_frames < 1:
         raise ValueError("chunk_frames must be at least 1")
     if report is None:
@@ -971,24 +992,31 @@ def iter_chunks(lines: Iterable[bytes | str], header: Header, report: ReadReport
     # their frames are still in the CPU cache when the columns are built
     # (measured: 16 to 32 lines read fastest, 1,024 as slowly as one line at
     # a time); a block never takes the batch past ``chunk_frames``
-    blk_lines: list[int] = []
-    blk_raw: list[bytes] = []
+    nums: list[int] = []                        # lines not yet in a block, and their numbers
+    raws: list[bytes] = []
     limit = min(_LINES_PER_BLOCK, chunk_frames)
     line = start_line - 1
-    for raw in lines:
-        line += 1
-        if raw.__class__ is str:
-            raw = raw.encode("utf-8", "surrogateescape")
-        if not raw or (raw[0] in _WS and not raw.strip()):
-            continue
-        blk_lines.append(line)
-        blk_raw.append(raw)
-        if len(blk_raw) >= limit:
-            yield from flush(blk_lines, blk_raw)
-            blk_lines, blk_raw = [], []
+    for group in groups:
+        if any(r.__class__ is str for r in group):
+            group = [r.encode("utf-8", "surrogateescape") if r.__class__ is str else r for r in group]
+        first = line + 1
+        line += len(group)
+        if all(map(bytes.strip, group, itertools.repeat(_WS))):      # no blank line: the usual case
+            nums += range(first, line + 1)
+            raws += group
+        else:
+            for k, r in enumerate(group, first):
+                if r.strip(_WS):
+                    nums.append(k)
+                    raws.append(r)
+        i = 0
+        while len(raws) - i >= limit:
+            yield from flush(nums[i:i + limit], raws[i:i + limit])
+            i += limit
             limit = min(_LINES_PER_BLOCK, chunk_frames - len(b))
-    if blk_raw:
-        yield from flush(blk_lines, blk_raw)
+        del nums[:i], raws[:i]
+    if raws:
+        yield from flush(nums, raws)
     c = rd.finish(b)
     report.skipped.sort(key=lambda s: s.line)
     if c is not None:
@@ -1061,6 +1089,12 @@ def _gunzip_blocks(fh) -> Iterator[bytes]:
 
 def _file_lines(path: str, report: ReadReport, allow_truncated: bool) -> Iterator[bytes]:
     """Yield the lines of a plain or gzip file (without newlines), streaming."""
+    for block in _file_blocks(path, report, allow_truncated):
+        yield from block
+
+
+def _file_blocks(path: str, report: ReadReport, allow_truncated: bool) -> Iterator[list[bytes]]:
+    """The lines of a plain or gzip file (without newlines), a list per block read, streaming."""
     count = 0
     rest = b""
     with open(path, "rb") as fh:
@@ -1084,9 +1118,10 @@ def _file_lines(path: str, report: ReadReport, allow_truncated: bool) -> Iterato
             parts = (rest + block).split(b"\n")
             rest = parts.pop()
             count += len(parts)
-            yield from parts
+            if parts:
+                yield parts
     if rest:
-        yield rest
+        yield [rest]
 
 
 class Recording:
@@ -1140,13 +1175,18 @@ class Recording:
         RecordingError
         """
         self.report = r = ReadReport(self.path, unknown_fields=set(self._header_unknown))
-        lines = _file_lines(self.path, r, self.allow_truncated)
-        for _ in range(self._header_line):
-            next(lines)
-        yield from iter_chunks(lines, self.header, r, start_line=self._header_line + 1,
-                               allow_truncated=self.allow_truncated,
-                               skip_bad_frames=self.skip_bad_frames,
-                               chunk_frames=self.chunk_frames, path=self.path)
+        def after_header(blocks, skip=self._header_line):
+            for block in blocks:
+                if skip >= len(block):
+                    skip -= len(block)
+                    continue
+                yield block[skip:] if skip else block
+                skip = 0
+
+        yield from _chunks(after_header(_file_blocks(self.path, r, self.allow_truncated)), self.header, r,
+                           start_line=self._header_line + 1, allow_truncated=self.allow_truncated,
+                           skip_bad_frames=self.skip_bad_frames, chunk_frames=self.chunk_frames,
+                           path=self.path)
 
     def __iter__(self):
         return self.chunks()
