@@ -58,22 +58,11 @@ class FrameInput:
 # array kernels (any leading shape)
 
 def _axes(obj_quat):
-    """Object axes (n, O, 3, 3), computed only where a pose changed since the frame before.
-
-    Objects mostly lie still (and recordings carry their last pose forward),
-    so most rows repeat the row before.
-    """
+    """Object axes (n, O, 3, 3); a pose unchanged since the frame before reuses its axes."""
     n, O = obj_quat.shape[:2]
-    if n < 2:
-        return kernels.object_axes(obj_quat.reshape(-1, 4)).reshape(n, O, 3, 3)
-    new = np.ones((n, O), bool)
-    new[1:] = (obj_quat[1:] != obj_quat[:-1]).any(axis=-1)
-    flat = new.reshape(-1)
-    axes = kernels.object_axes(np.ascontiguousarray(obj_quat.reshape(-1, 4)[flat]))
-    idx = np.where(new, np.arange(n)[:, None], 0)
-    last = np.maximum.accumulate(idx, axis=0)              # frame of the latest change per object
-    pos = np.cumsum(flat) - 1                              # row of each change in ``axes``
-    return axes[pos[(last * O + np.arange(O)).reshape(-1)]].reshape(n, O, 3, 3)
+    out = np.empty((n, O, 3, 3))
+    kernels.object_axes_rows(np.ascontiguousarray(obj_quat), out)
+    return out
 
 
 def _pair_kernel(obj_pos, obj_quat, axes, ma, mb, ha, hb, geo, th, need_connect, need_collide):
@@ -254,6 +243,9 @@ class AttributeEngine:
         return None
 
 
+_NO_KEY = object()
+
+
 def _alloc(n, H):
     return Attributes(
         line=np.zeros(n, np.int64), t=np.zeros(n), moving=np.zeros((n, H), bool),
@@ -279,18 +271,26 @@ def _fill_pairs(engine, out, rows, keys, obj_pos, obj_quat, axes, contacts, conn
         out.distance[idx] = distance
         out.close[idx] = distance < th["alpha"]
         sa, sb = set(ma), set(mb)
+        joins: dict = {}                  # connectable set -> joins A and B (frames repeat them)
+        touches: dict = {}                # contact set -> touches
         for k, i in enumerate(idx.tolist()):
             cn = connectable[i]
             if cn is None:
                 out.connect[i] = conn[k]
             else:
-                out.connect[i] = any((p[0][0] in sa and p[1][0] in sb) or
-                                     (p[0][0] in sb and p[1][0] in sa) for p in cn)
+                v = joins.get(cn)
+                if v is None:
+                    v = joins[cn] = any((p[0][0] in sa and p[1][0] in sb) or
+                                        (p[0][0] in sb and p[1][0] in sa) for p in cn)
+                out.connect[i] = v
             ct = contacts[i]
             if ct is None:
                 out.collide[i] = coll[k]
             else:
-                out.collide[i] = any((a in sa and b in sb) or (a in sb and b in sa) for a, b in ct)
+                v = touches.get(ct)
+                if v is None:
+                    v = touches[ct] = any((a in sa and b in sb) or (a in sb and b in sa) for a, b in ct)
+                out.collide[i] = v
 
 
 # --------------------------------------------------------------------------
@@ -443,8 +443,12 @@ def _batch_chunk(engine: AttributeEngine, tl: _HandTimeline, c: Chunk, half_w: f
             engine.apply_events(t[s - 1], engine.frame_index + s - 1, c.events[s - 1])
         if H == 2 and e > s:
             both = (held[s:e, 0] >= 0) & (held[s:e, 1] >= 0)
+            memo: dict = {}                       # held pair -> key, while the assemblies stay
             for k in (np.flatnonzero(both) + s).tolist():
-                key = engine.pair_key(held_l[k])
+                hk = tuple(held_l[k])
+                key = memo.get(hk, _NO_KEY)
+                if key is _NO_KEY:
+                    key = memo[hk] = engine.pair_key(held_l[k])
                 if key is not None:
                     keys.append(key)
                     rows.append(k)

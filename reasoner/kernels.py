@@ -20,8 +20,22 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["object_axes", "hand_object", "window_speeds", "pair_geometry", "prefix_push",
+__all__ = ["object_axes", "object_axes_rows", "hand_object", "window_speeds", "pair_geometry", "prefix_push",
            "acted_on_step", "acted_on_run", "boxes_overlap", "stream_frame", "place_objects", "forward_fill", "warm_up"]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _axes_of(x, y, z, w, out):
+    """The rotation matrix rows of the unit quaternion (x, y, z, w) into ``out`` (3, 3)."""
+    out[0, 0] = 1.0 - 2.0 * (y * y + z * z)
+    out[0, 1] = 2.0 * (x * y + z * w)
+    out[0, 2] = 2.0 * (x * z - y * w)
+    out[1, 0] = 2.0 * (x * y - z * w)
+    out[1, 1] = 1.0 - 2.0 * (x * x + z * z)
+    out[1, 2] = 2.0 * (y * z + x * w)
+    out[2, 0] = 2.0 * (x * z + y * w)
+    out[2, 1] = 2.0 * (y * z - x * w)
+    out[2, 2] = 1.0 - 2.0 * (x * x + y * y)
 
 
 @njit(cache=True, error_model="numpy")
@@ -30,17 +44,24 @@ def object_axes(q):
     n = q.shape[0]
     out = np.empty((n, 3, 3))
     for i in range(n):
-        x, y, z, w = q[i, 0], q[i, 1], q[i, 2], q[i, 3]
-        out[i, 0, 0] = 1.0 - 2.0 * (y * y + z * z)
-        out[i, 0, 1] = 2.0 * (x * y + z * w)
-        out[i, 0, 2] = 2.0 * (x * z - y * w)
-        out[i, 1, 0] = 2.0 * (x * y - z * w)
-        out[i, 1, 1] = 1.0 - 2.0 * (x * x + z * z)
-        out[i, 1, 2] = 2.0 * (y * z + x * w)
-        out[i, 2, 0] = 2.0 * (x * z + y * w)
-        out[i, 2, 1] = 2.0 * (y * z - x * w)
-        out[i, 2, 2] = 1.0 - 2.0 * (x * x + y * y)
+        _axes_of(q[i, 0], q[i, 1], q[i, 2], q[i, 3], out[i])
     return out
+
+
+@njit(cache=True, error_model="numpy")
+def object_axes_rows(q, out):
+    """Axes of a chunk's object poses (n, O, 4) into ``out`` (n, O, 3, 3).
+
+    Objects mostly lie still, and a pose equal to the row before's reuses its axes.
+    """
+    n, O = q.shape[0], q.shape[1]
+    for i in range(n):
+        for o in range(O):
+            if (i > 0 and q[i, o, 0] == q[i - 1, o, 0] and q[i, o, 1] == q[i - 1, o, 1]
+                    and q[i, o, 2] == q[i - 1, o, 2] and q[i, o, 3] == q[i - 1, o, 3]):
+                out[i, o] = out[i - 1, o]
+            else:
+                _axes_of(q[i, o, 0], q[i, o, 1], q[i, o, 2], q[i, o, 3], out[i, o])
 
 
 @njit(cache=True, error_model="numpy")
@@ -336,6 +357,7 @@ def warm_up():
     H, O = 1, 1
     q = np.array([[0.0, 0.0, 0.0, 1.0]])
     axes = object_axes(q)[None]
+    object_axes_rows(q[None], np.empty((1, 1, 3, 3)))
     z3 = np.zeros((1, H, 3))
     hand_object(z3, z3, np.zeros((1, O, 3)), axes, np.zeros((O, 3)), np.empty((1, H, O)),
                 np.empty((1, H, O)))

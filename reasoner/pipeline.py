@@ -168,8 +168,17 @@ def reason(path, model: ActivityModel, *, allow_truncated: bool = False,
                               tuple(o.id for o in header.objects), min_frames)
         truth = None
         if has_truth:
-            truth = {ch: [(tr or {}).get(ch) for tr in truth_all]
-                     for ch in ("left", "right", "both")}
+            # the reader hands out one dict per distinct truth value, repeated
+            # frame after frame: look each run up once
+            rows = []
+            prev, r = rows, None
+            for tr in truth_all:
+                if tr is not prev:
+                    prev, d = tr, tr or {}
+                    r = (d.get("left"), d.get("right"), d.get("both"))
+                rows.append(r)
+            cols = list(zip(*rows)) if rows else [(), (), ()]
+            truth = {ch: list(col) for ch, col in zip(("left", "right", "both"), cols)}
         return ReasonResult(header, rec.report, model.classes, t,
                             cat["line"] if n else np.zeros(0, np.int64), hand, both, ih, ao, segs,
                             list(engine.snaps), truth, str(path))
