@@ -12,7 +12,7 @@ same as :func:`~.pipeline.reason` gives for the whole recording.
 from __future__ import annotations
 
 from collections import deque
-from dataclasses import dataclass
+from typing import NamedTuple
 
 from .attributes import FrameInput, StreamingAttributes
 from .model import ActivityModel
@@ -23,8 +23,8 @@ from .segments import StreamingSegmenter
 __all__ = ["OnlineRecogniser", "FrameLabels", "FrameInput"]
 
 
-@dataclass(frozen=True)
-class FrameLabels:
+class FrameLabels(NamedTuple):
+    """The activities of one frame (a named tuple: made once per frame, so it must be cheap)."""
     line: int
     t: float
     hands: tuple            # activity name per hand
@@ -73,6 +73,8 @@ class OnlineRecogniser:
     def _run(self, attrs, flush: bool):
         labels, segs = [], []
         delays = self.delays
+        if not attrs and not flush:
+            return labels, segs
         final = [[] for _ in delays]
         for a in attrs:
             hc, bc, ih, ao, sp = self._codes(a)

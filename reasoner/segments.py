@@ -101,6 +101,7 @@ class StreamingSegmenter:
         self.classes, self.hands, self.object_ids = classes, hands, object_ids
         self.open: dict[str, list] = {}
         self.index = 0
+        self._channels = [(h, k) for k, h in enumerate(hands)] + [("both", -1)]
 
     def _close(self, ch, run):
         code, s, ts, e, te, held, acted = run
@@ -115,8 +116,8 @@ class StreamingSegmenter:
     def push(self, t: float, hand_codes, both_code: int, in_hand, acted_on) -> list[Segment]:
         out = []
         i = self.index
-        items = [(h, hand_codes[k], k) for k, h in enumerate(self.hands)] + [("both", both_code, -1)]
-        for ch, code, k in items:
+        for ch, k in self._channels:
+            code = hand_codes[k] if k >= 0 else both_code
             run = self.open.get(ch)
             if run is not None and run[0] != code:
                 out.append(self._close(ch, run))
