@@ -146,6 +146,9 @@ class _Geometry:
         return hit
 
 
+_NO_KEY = object()
+
+
 class _Assemblies:
     """Union-find of objects joined by snap events (sub-assemblies move as one)."""
 
@@ -199,6 +202,8 @@ class AttributeEngine:
         self.asm = _Assemblies(len(header.objects))
         self.snaps: list[dict] = []
         self.frame_index = 0
+        self._pair_keys: dict = {}        # held pair -> pair_key, until the assemblies change
+        self._joined: dict = {}           # (members A, members B, pair set) -> any pair joins A and B
 
     def derive_held(self, grip, held_given, dist):
         """ObjectInHand of one frame: given by the recording or derived from the grip."""
@@ -230,20 +235,48 @@ class AttributeEngine:
                 idx = [self.geo.conn_index.get(c) for c in cs]
                 if len(idx) == 2 and None not in idx:
                     self.asm.join(idx[0][0], idx[1][0])
+                    self._pair_keys.clear()
                 self.snaps.append({"t": float(t), "frame": int(frame), "connectors": list(cs)})
             elif kind == "reset":
                 self.asm.reset()
+                self._pair_keys.clear()
 
     def pair_key(self, held):
         """(members A, members B, held A, held B) when both hands hold different assemblies."""
         if self.H == 2 and held[0] >= 0 and held[1] >= 0:
-            a, b = self.asm.find(held[0]), self.asm.find(held[1])
-            if a != b:
-                return (self.asm.members(held[0]), self.asm.members(held[1]), held[0], held[1])
+            hk = (held[0], held[1])
+            key = self._pair_keys.get(hk, _NO_KEY)
+            if key is _NO_KEY:
+                key = None
+                a, b = self.asm.find(held[0]), self.asm.find(held[1])
+                if a != b:
+                    key = (self.asm.members(held[0]), self.asm.members(held[1]), held[0], held[1])
+                self._pair_keys[hk] = key
+            return key
         return None
 
+    def joins(self, ma, mb, pairs, connectors: bool) -> bool:
+        """Whether a given ``contacts`` (object pairs) or ``connectable`` set (connector
+        pairs, ``connectors=True``) links assembly A to assembly B. Frames repeat the
+        same few sets, so each answer is remembered."""
+        k = (ma, mb, pairs, connectors)
+        try:
+            v = self._joined.get(k)
+        except TypeError:                 # a set that cannot be hashed: answer, do not remember
+            return _links(ma, mb, pairs, connectors)
+        if v is None:
+            v = _links(ma, mb, pairs, connectors)
+            if len(self._joined) > 4096:
+                self._joined.clear()
+            self._joined[k] = v
+        return v
 
-_NO_KEY = object()
+
+def _links(ma, mb, pairs, connectors: bool) -> bool:
+    sa, sb = set(ma), set(mb)
+    if connectors:                        # ((object, connector), (object, connector)) pairs
+        pairs = [(p[0][0], p[1][0]) for p in pairs]
+    return any((a in sa and b in sb) or (a in sb and b in sa) for a, b in pairs)
 
 
 def _alloc(n, H):
@@ -270,27 +303,11 @@ def _fill_pairs(engine, out, rows, keys, obj_pos, obj_quat, axes, contacts, conn
         out.both_valid[idx] = True
         out.distance[idx] = distance
         out.close[idx] = distance < th["alpha"]
-        sa, sb = set(ma), set(mb)
-        joins: dict = {}                  # connectable set -> joins A and B (frames repeat them)
-        touches: dict = {}                # contact set -> touches
         for k, i in enumerate(idx.tolist()):
             cn = connectable[i]
-            if cn is None:
-                out.connect[i] = conn[k]
-            else:
-                v = joins.get(cn)
-                if v is None:
-                    v = joins[cn] = any((p[0][0] in sa and p[1][0] in sb) or
-                                        (p[0][0] in sb and p[1][0] in sa) for p in cn)
-                out.connect[i] = v
+            out.connect[i] = conn[k] if cn is None else engine.joins(ma, mb, cn, True)
             ct = contacts[i]
-            if ct is None:
-                out.collide[i] = coll[k]
-            else:
-                v = touches.get(ct)
-                if v is None:
-                    v = touches[ct] = any((a in sa and b in sb) or (a in sb and b in sa) for a, b in ct)
-                out.collide[i] = v
+            out.collide[i] = coll[k] if ct is None else engine.joins(ma, mb, ct, False)
 
 
 # --------------------------------------------------------------------------
@@ -443,12 +460,8 @@ def _batch_chunk(engine: AttributeEngine, tl: _HandTimeline, c: Chunk, half_w: f
             engine.apply_events(t[s - 1], engine.frame_index + s - 1, c.events[s - 1])
         if H == 2 and e > s:
             both = (held[s:e, 0] >= 0) & (held[s:e, 1] >= 0)
-            memo: dict = {}                       # held pair -> key, while the assemblies stay
             for k in (np.flatnonzero(both) + s).tolist():
-                hk = tuple(held_l[k])
-                key = memo.get(hk, _NO_KEY)
-                if key is _NO_KEY:
-                    key = memo[hk] = engine.pair_key(held_l[k])
+                key = engine.pair_key(held_l[k])
                 if key is not None:
                     keys.append(key)
                     rows.append(k)
@@ -511,12 +524,10 @@ class StreamingAttributes:
             d = f.obj_pos[ha] - f.obj_pos[hb]
             distance = math.sqrt(float(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]))
             connect = False
-        sa, sb = set(ma), set(mb)
         if f.connectable is not None:
-            connect = any((p[0][0] in sa and p[1][0] in sb) or (p[0][0] in sb and p[1][0] in sa)
-                          for p in f.connectable)
+            connect = e.joins(ma, mb, f.connectable, True)
         if f.contacts is not None:
-            collide = any((a in sa and b in sb) or (a in sb and b in sa) for a, b in f.contacts)
+            collide = e.joins(ma, mb, f.contacts, False)
         else:
             collide = False
             for a in ma:
