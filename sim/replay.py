@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pybullet
-from pybullet_utils.bullet_client import BulletClient
+from .world import bullet_client
 
 __all__ = ["replay", "read_frames"]
 
@@ -53,7 +53,7 @@ def read_frames(path):
 
 class _Scene:
     def __init__(self, header, gui=False, table_top=0.75):
-        self.c = BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
+        self.c = bullet_client(pybullet.GUI if gui else pybullet.DIRECT)
         c = self.c
         half = [0.6, 0.4, 0.025]
         c.createMultiBody(0, -1, c.createVisualShape(pybullet.GEOM_BOX, halfExtents=half,

@@ -13,6 +13,10 @@ contacts come from ``getClosestPoints``; every other contact comes from
 """
 from __future__ import annotations
 
+import ctypes
+import os
+import sys
+
 import numpy as np
 import pybullet
 from pybullet_utils.bullet_client import BulletClient
@@ -23,10 +27,36 @@ from .poses import compose, frame_quat, relative
 from .scene import Scene
 from .snap import plan_snaps
 
-__all__ = ["PhysicsWorld", "play_physics", "record"]
+__all__ = ["PhysicsWorld", "play_physics", "record", "bullet_client"]
 
 SUBSTEP = 1.0 / 120.0
 TABLE_THICKNESS = 0.05
+
+
+def bullet_client(mode: int = pybullet.DIRECT) -> BulletClient:
+    """A PyBullet client whose connection chatter goes to stderr, not stdout.
+
+    PyBullet's C code prints ``argv[0]=`` on stdout when it connects; a
+    command whose stdout is piped (``vrdemo record ... | ...``) must not carry
+    it. The C-level stdout is pointed at stderr while connecting, and C's
+    buffers are flushed before it is put back.
+    """
+    try:
+        sys.stdout.flush()
+        saved = os.dup(1)
+    except (OSError, ValueError):          # no real stdout (embedded, closed): nothing to guard
+        return BulletClient(connection_mode=mode)
+    try:
+        os.dup2(2, 1)
+        client = BulletClient(connection_mode=mode)
+        try:
+            ctypes.CDLL(None).fflush(None)
+        except (OSError, AttributeError):  # pragma: no cover - no C library to flush
+            pass
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+    return client
 
 
 class PhysicsWorld:
@@ -34,7 +64,7 @@ class PhysicsWorld:
                  client: BulletClient | None = None):
         self.scene = scene
         self.thr = thresholds
-        self.c = client if client is not None else BulletClient(connection_mode=pybullet.DIRECT)
+        self.c = client if client is not None else bullet_client()
         c = self.c
         c.resetSimulation()
         c.setGravity(0, 0, -9.81)

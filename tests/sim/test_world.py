@@ -62,3 +62,14 @@ def test_commands(tmp_path, capsys):
     assert args.func(args) == 2
     args = ap.parse_args(["replay", str(tmp_path / "missing.jsonl"), "--snapshot", str(tmp_path / "x.png")])
     assert args.func(args) == 2
+
+
+def test_connecting_prints_nothing_on_stdout():
+    # PyBullet's C code prints "argv[0]=" on stdout when it connects; a piped
+    # `vrdemo record` must carry only its own output
+    import subprocess
+    import sys
+    code = "from vrdemo.sim.world import bullet_client; c = bullet_client(); c.disconnect(); print('done')"
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout == "done\n"
