@@ -2,7 +2,9 @@
 
 2 hands, 20 objects, frames of the seeded synthetic session fed one at a time
 (a held part moves with its hand, the others stay still, tracking jitter);
-each frame gets fresh pose arrays, as from a tracker. Target: p99 <= 50 us.
+each frame gets fresh pose arrays, as from a tracker. Target: p99 <= 50 us,
+the median over three passes of the p99 of each pass (a shared machine's
+noise comes in bursts that can spoil one pass).
 Baselines in the same run: json.loads of one frame line of that session
 (sparse and dense form), scikit-learn predict of one sample.
 """
@@ -67,16 +69,22 @@ def run(quick: bool, seed: int = 0):
     n = 3_000 if quick else 30_000
     rows = []
     res = {}
+    passes = 3
+    p99s = {}
     for derive in (False, True):
         frames = _inputs(n, seed, derive)
-        gc.collect()
-        ts, nlab, nseg = _stream(model, frames)
-        assert nlab == n, (nlab, n)
-        st = np.sort(ts)
+        runs = []
+        for _ in range(passes):          # this machine's noise comes in bursts: three passes
+            gc.collect()
+            ts, nlab, nseg = _stream(model, frames)
+            assert nlab == n, (nlab, n)
+            runs.append(np.sort(ts))
         key = "derived held/contacts/connectable" if derive else "held/contacts/connectable given"
-        res[derive] = st
+        p99s[derive] = sorted(float(np.percentile(r, 99)) for r in runs)
+        st = runs[[float(np.percentile(r, 99)) for r in runs].index(p99s[derive][passes // 2])]
+        res[derive] = st                 # the pass with the median p99
         rows.append([f"push, {key}", C.us(np.percentile(st, 50)), C.us(np.percentile(st, 99)),
-                     C.us(st[-1]), C.us(st.mean()), f"{n:,}", f"{nseg:,}"])
+                     C.us(st[-1]), C.us(st.mean()), f"{n:,} x {passes}", f"{nseg:,}"])
 
     # baselines, same run
     lines = _frame_lines(9_000, seed)
@@ -110,7 +118,10 @@ def run(quick: bool, seed: int = 0):
                  C.us(np.percentile(st, 99)), C.us(st[-1]), C.us(st.mean()), "2,000", ""])
     p99 = np.percentile(res[False], 99)
     p50 = np.percentile(res[False], 50)
-    notes = [f"model: {how}; {n:,} frames of Session(seed={seed}), 2 hands, 20 objects; GC enabled.",
+    notes = [f"model: {how}; {n:,} frames of Session(seed={seed}), 2 hands, 20 objects; GC enabled; "
+             f"{passes} passes, the row shows the pass with the median p99 "
+             f"(p99 of each pass, given: {', '.join(C.us(x) for x in p99s[False])}; "
+             f"derived: {', '.join(C.us(x) for x in p99s[True])}).",
              f"ratios (p50): push / json.loads dense line = {p50 / np.percentile(base['json_dense'], 50):.2f}x;"
              f" push / json.loads sparse line = {p50 / np.percentile(base['json_sparse'], 50):.2f}x;"
              f" push / sklearn predict = {p50 / np.percentile(base['sklearn'], 50):.2f}x",

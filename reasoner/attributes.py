@@ -510,6 +510,7 @@ class StreamingAttributes:
         self._held = np.empty(H, np.int64)
         self._acted = np.full(H, -1, np.int64)   # ObjectActedOn state, updated by the kernel
         self._pd, self._pc = np.empty(1), np.empty(1, np.bool_)
+        self._members: dict = {}         # pair key -> the two assemblies' object indices (arrays)
 
     def _pair(self, fa, key, f, A):
         """Two-hand attributes of one frame (what :func:`_fill_pairs` does for a chunk)."""
@@ -529,12 +530,11 @@ class StreamingAttributes:
         if f.contacts is not None:
             collide = e.joins(ma, mb, f.contacts, False)
         else:
-            collide = False
-            for a in ma:
-                for b in mb:
-                    collide = collide or bool(_boxes_overlap(
-                        f.obj_pos[None, a], A[:, a], e.geo.half[a], f.obj_pos[None, b],
-                        A[:, b], e.geo.half[b], th["contact_margin"])[0])
+            arr = self._members.get(key)
+            if arr is None:
+                arr = self._members[key] = (np.array(ma, np.int64), np.array(mb, np.int64))
+            collide = kernels.assemblies_touch(f.obj_pos, A[0], arr[0], arr[1], e.geo.half,
+                                               th["contact_margin"])
         fa.both_valid, fa.distance = True, distance
         fa.close, fa.collide, fa.connect = distance < th["alpha"], collide, connect
 

@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["object_axes", "object_axes_rows", "hand_object", "window_speeds", "pair_geometry", "prefix_push",
-           "acted_on_step", "acted_on_run", "boxes_overlap", "stream_frame", "place_objects", "forward_fill", "warm_up"]
+           "acted_on_step", "acted_on_run", "boxes_overlap", "assemblies_touch", "stream_frame", "place_objects", "forward_fill", "warm_up"]
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -306,6 +306,23 @@ def boxes_overlap(pa, Aa, ha, pb, Ab, hb, margin, out):
         out[f] = hit
 
 
+@njit(cache=True, error_model="numpy")
+def assemblies_touch(obj_pos, axes, ma, mb, half, margin):
+    """One frame: does any box of assembly ``ma`` overlap any box of ``mb``?
+
+    obj_pos (O, 3), axes (O, 3, 3), ma and mb object indices; the test of
+    ``boxes_overlap``, stopping at the first pair that overlaps.
+    """
+    out = np.empty(1, np.bool_)
+    for a in ma:
+        for b in mb:
+            boxes_overlap(obj_pos[a:a + 1], axes[a:a + 1], half[a], obj_pos[b:b + 1], axes[b:b + 1],
+                          half[b], margin, out)
+            if out[0]:
+                return True
+    return False
+
+
 _WARM = False
 
 
@@ -376,6 +393,8 @@ def warm_up():
                   0.1, 0.1, np.empty(1), np.empty(1, np.bool_))
     boxes_overlap(np.zeros((1, 3)), axes[:, 0], np.zeros(3), np.zeros((1, 3)), axes[:, 0],
                   np.zeros(3), 0.0, np.empty(1, np.bool_))
+    assemblies_touch(np.zeros((2, 3)), object_axes(np.repeat(q, 2, 0)), np.array([0], np.int64),
+                     np.array([1], np.int64), np.zeros((2, 3)), 0.0)
     stream_frame(np.zeros(1), np.zeros(1), np.zeros(1), z3, z3, q[None].copy(), q[None].copy(), 1,
                  0, 0, 0, 0.1, z3, np.zeros((1, O, 3)), axes, np.zeros((O, 3)), np.empty((1, H)),
                  np.empty((1, H)), np.empty((1, H, 3)), np.empty((1, H, O)), np.empty((1, H, O)))
