@@ -6,7 +6,9 @@ kernels (numba, compiled once and cached) loop over frames, hands and
 objects in plain arithmetic. The batch form calls them on whole chunks, the
 streaming form on one frame, so both get the same bits by construction
 (numba is not asked for fast-math: no reassociation, no fused multiply-add;
-and divisions follow numpy's rules, never raising).
+and divisions follow numpy's rules, never raising). Two more serve the
+recording reader: ``place_objects`` and ``forward_fill`` put a chunk's object
+poses in place and carry each one forward to the lines that leave it out.
 
 >>> import numpy as np
 >>> axes = object_axes(np.array([[0.0, 0.0, 0.0, 1.0]]))
@@ -20,8 +22,9 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["object_axes", "object_axes_rows", "hand_object", "window_speeds", "pair_geometry", "prefix_push",
-           "acted_on_step", "acted_on_run", "boxes_overlap", "assemblies_touch", "stream_frame", "place_objects", "forward_fill", "warm_up"]
+__all__ = ["object_axes", "object_axes_rows", "hand_object", "window_speeds", "pair_geometry",
+           "prefix_push", "acted_on_step", "acted_on_run", "boxes_overlap", "assemblies_touch",
+           "stream_frame", "place_objects", "forward_fill", "warm_up"]
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -323,9 +326,6 @@ def assemblies_touch(obj_pos, axes, ma, mb, half, margin):
     return False
 
 
-_WARM = False
-
-
 @njit(cache=True, error_model="numpy")
 def place_objects(full_rows, full_pos, full_quat, cells, cell_pos, cell_quat, opos, oquat, given):
     """The reader's object poses of a chunk: whole rows and single cells put in place.
@@ -364,6 +364,9 @@ def forward_fill(opos, oquat, given, carry_pos, carry_quat):
                     opos[row, o, k] = opos[row - 1, o, k]
                 for k in range(4):
                     oquat[row, o, k] = oquat[row - 1, o, k]
+
+
+_WARM = False
 
 
 def warm_up():

@@ -325,8 +325,8 @@ def _rdf_blocks(G: nx.DiGraph, rec: str, syn: _Syntax):
 
     Steps come in index order, each with all its own triples; the objects,
     connectors and effects they mention follow. A store loaded in this order
-    keeps a subject's triples together, which makes its lookups several times
-    faster than a store loaded in hash order (``load_store``).
+    keeps a subject's triples together, and answers the shipped queries about
+    twice as fast as one loaded in hash order (``sparql.load_store``).
     """
     V = syn.vr
     a = syn.rdf_type()
