@@ -7,6 +7,8 @@ line on stderr and exit status 2.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import gc
 import json
 import re
 import sys
@@ -603,11 +605,30 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+@contextlib.contextmanager
+def _fewer_collections(gen0: int = 100_000):
+    """CPython's cycle collector less often while a command runs (restored after).
+
+    Reading a recording makes millions of short-lived tuples; with the default
+    threshold (700 new containers) the collector ran about 1,300 times over a
+    one-hour recording and took 15 to 20 % of ``vrdemo reason``. Garbage
+    without cycles is freed by reference counting as before, and cycles are
+    still collected, only less often.
+    """
+    old = gc.get_threshold()
+    gc.set_threshold(max(gen0, old[0]), *old[1:])
+    try:
+        yield
+    finally:
+        gc.set_threshold(*old)
+
+
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args.func(args) or 0)
+        with _fewer_collections():
+            return int(args.func(args) or 0)
     except FileNotFoundError as e:
         print(f"vrdemo: error: {e.filename}: no such file", file=sys.stderr)
         return EXIT_BAD_INPUT
