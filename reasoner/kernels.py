@@ -28,17 +28,11 @@ __all__ = ["object_axes", "object_axes_rows", "hand_object", "window_speeds", "p
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _axes_of(x, y, z, w, out):
-    """The rotation matrix rows of the unit quaternion (x, y, z, w) into ``out`` (3, 3)."""
-    out[0, 0] = 1.0 - 2.0 * (y * y + z * z)
-    out[0, 1] = 2.0 * (x * y + z * w)
-    out[0, 2] = 2.0 * (x * z - y * w)
-    out[1, 0] = 2.0 * (x * y - z * w)
-    out[1, 1] = 1.0 - 2.0 * (x * x + z * z)
-    out[1, 2] = 2.0 * (y * z + x * w)
-    out[2, 0] = 2.0 * (x * z + y * w)
-    out[2, 1] = 2.0 * (y * z - x * w)
-    out[2, 2] = 1.0 - 2.0 * (x * x + y * y)
+def _rot(x, y, z, w):
+    """The rotation matrix of the unit quaternion (x, y, z, w), rows first, as 9 numbers."""
+    return (1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + z * w), 2.0 * (x * z - y * w),
+            2.0 * (x * y - z * w), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z + x * w),
+            2.0 * (x * z + y * w), 2.0 * (y * z - x * w), 1.0 - 2.0 * (x * x + y * y))
 
 
 @njit(cache=True, error_model="numpy")
@@ -47,7 +41,9 @@ def object_axes(q):
     n = q.shape[0]
     out = np.empty((n, 3, 3))
     for i in range(n):
-        _axes_of(q[i, 0], q[i, 1], q[i, 2], q[i, 3], out[i])
+        r = _rot(q[i, 0], q[i, 1], q[i, 2], q[i, 3])
+        for k in range(9):
+            out[i, k // 3, k % 3] = r[k]
     return out
 
 
@@ -55,16 +51,21 @@ def object_axes(q):
 def object_axes_rows(q, out):
     """Axes of a chunk's object poses (n, O, 4) into ``out`` (n, O, 3, 3).
 
-    Objects mostly lie still, and a pose equal to the row before's reuses its axes.
+    Objects mostly lie still, and a pose equal to the row before's reuses its
+    axes (copied number by number: no array views are made per object).
     """
     n, O = q.shape[0], q.shape[1]
     for i in range(n):
         for o in range(O):
-            if (i > 0 and q[i, o, 0] == q[i - 1, o, 0] and q[i, o, 1] == q[i - 1, o, 1]
-                    and q[i, o, 2] == q[i - 1, o, 2] and q[i, o, 3] == q[i - 1, o, 3]):
-                out[i, o] = out[i - 1, o]
+            x, y, z, w = q[i, o, 0], q[i, o, 1], q[i, o, 2], q[i, o, 3]
+            if (i > 0 and x == q[i - 1, o, 0] and y == q[i - 1, o, 1]
+                    and z == q[i - 1, o, 2] and w == q[i - 1, o, 3]):
+                for k in range(9):
+                    out[i, o, k // 3, k % 3] = out[i - 1, o, k // 3, k % 3]
             else:
-                _axes_of(q[i, o, 0], q[i, o, 1], q[i, o, 2], q[i, o, 3], out[i, o])
+                r = _rot(x, y, z, w)
+                for k in range(9):
+                    out[i, o, k // 3, k % 3] = r[k]
 
 
 @njit(cache=True, error_model="numpy")
