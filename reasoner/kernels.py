@@ -339,14 +339,18 @@ def place_objects(full_rows, full_pos, full_quat, cells, cell_pos, cell_quat, op
     for r in range(full_rows.shape[0]):
         row = full_rows[r]
         for o in range(O):
-            opos[row, o] = full_pos[r, o]
-            oquat[row, o] = full_quat[r, o]
+            for k in range(3):
+                opos[row, o, k] = full_pos[r, o, k]
+            for k in range(4):
+                oquat[row, o, k] = full_quat[r, o, k]
             given[row, o] = True
     for c in range(cells.shape[0]):
         row = cells[c] // O
         o = cells[c] - row * O
-        opos[row, o] = cell_pos[c]
-        oquat[row, o] = cell_quat[c]
+        for k in range(3):
+            opos[row, o, k] = cell_pos[c, k]
+        for k in range(4):
+            oquat[row, o, k] = cell_quat[c, k]
         given[row, o] = True
 
 
