@@ -496,17 +496,17 @@ class StreamingAttributes:
         self._lo = 0                    # ring index of the current window's first frame
         self._hi = 0
         self._carry_t = np.zeros(1)
-        self._carry_p = np.zeros((H, 3))
-        self._carry_q = np.zeros((H, 4))
-        self._last_raw = np.zeros((H, 4))
-        self._sign = np.ones(H)
+        # per hand: carried position sums (0:3), quaternion sums (3:7), last raw quaternion (7:11), sign (11)
+        self._carry = np.zeros((H, 12))
+        self._carry[:, 11] = 1.0
         self._has_last = False
         self.pending: deque = deque()   # (frame, ring index) not yet emitted
         self._pose_key = None
         self._pose_raw = None
         self._axes = None
-        self._sp, self._an, self._vel = np.empty((1, H)), np.empty((1, H)), np.empty((1, H, 3))
-        self._dist, self._appr = np.empty((1, H, O)), np.empty((1, H, O))
+        self._SA, self._vel = np.empty((2, 1, H)), np.empty((1, H, 3))      # speed, angular speed
+        self._DA = np.empty((2, 1, H, O))                                    # distance, approach
+        self._idx = np.empty(3, np.int64)
         self._held = np.empty(H, np.int64)
         self._acted = np.full(H, -1, np.int64)   # ObjectActedOn state, updated by the kernel
         self._pd, self._pc = np.empty(1), np.empty(1, np.bool_)
@@ -539,38 +539,35 @@ class StreamingAttributes:
         fa.close, fa.collide, fa.connect = distance < th["alpha"], collide, connect
 
     def _alloc_ring(self, cap, H):
-        self._times = np.empty(cap)
-        self._T = (np.empty(cap), np.empty(cap))
-        self._P = (np.empty((cap, H, 3)), np.empty((cap, H, 3)))
-        self._Q = (np.empty((cap, H, 4)), np.empty((cap, H, 4)))
+        # the ring of prefix sums, packed so that a frame's kernels take few arguments:
+        # R = times, T0, T1 (3, cap); RP = P0, P1 (2, cap, H, 3); RQ = Q0, Q1 (2, cap, H, 4)
+        self._R = np.empty((3, cap))
+        self._RP = np.empty((2, cap, H, 3))
+        self._RQ = np.empty((2, cap, H, 4))
 
     def _make_room(self):
         """Drop frames no window needs any more; grow when the window itself fills the ring."""
         keep = min([self._lo] + [i for _, i in self.pending])
         n = self._n
-        arrays = [self._times, *self._T, *self._P, *self._Q]
+        arrays = [self._R, self._RP, self._RQ]
         if keep == 0:
-            H = self._P[0].shape[1]
-            old = arrays
-            self._alloc_ring(2 * len(self._times), H)
-            for new, o in zip([self._times, *self._T, *self._P, *self._Q], old):
-                new[:n] = o[:n]
+            self._alloc_ring(2 * self._R.shape[1], self._RP.shape[2])
+            for new, o in zip([self._R, self._RP, self._RQ], arrays):
+                new[:, :n] = o[:, :n]
             return
         for arr in arrays:
-            arr[:n - keep] = arr[keep:n]
+            arr[:, :n - keep] = arr[:, keep:n]
         self._n -= keep
         self._lo -= keep
         self._hi -= keep
         self.pending = deque((f, i - keep) for f, i in self.pending)
 
     def push(self, frame: FrameInput) -> list["FrameAttributes"]:
-        if self._n == len(self._times):
+        if self._n == self._R.shape[1]:
             self._make_room()
         i = self._n
-        kernels.prefix_push(i, frame.t, frame.hand_pos, frame.hand_quat, self._times, self._T[0],
-                            self._T[1], self._P[0], self._P[1], self._Q[0], self._Q[1],
-                            self._carry_t, self._carry_p, self._carry_q, self._last_raw,
-                            self._sign, self._has_last)
+        kernels.ring_push(i, frame.t, frame.hand_pos, frame.hand_quat, self._R, self._RP, self._RQ,
+                          self._carry_t, self._carry, self._has_last)
         self._has_last = True
         self._n += 1
         self.pending.append((frame, i))
@@ -597,14 +594,13 @@ class StreamingAttributes:
             self._pose_key = q
         A = self._axes
         self._lo, self._hi = kernels.stream_frame(
-            self._times, self._T[0], self._T[1], self._P[0], self._P[1], self._Q[0], self._Q[1],
-            self._n, self._lo, self._hi, m, self.half_w, f.hand_pos[None], f.obj_pos[None], A,
-            e.geo.half, self._sp, self._an, self._vel, self._dist, self._appr)
-        speed, angular = self._sp[0].tolist(), self._an[0].tolist()
-        dist = self._dist[0]
+            self._R, self._RP, self._RQ, self._n, self._lo, self._hi, m, self.half_w,
+            f.hand_pos[None], f.obj_pos[None], A, e.geo.half, self._SA, self._vel, self._DA, self._idx)
+        speed, angular = self._SA[:, 0].tolist()
+        dist = self._DA[0, 0]
         held = e.derive_held(f.grip, f.held, dist)
         self._held[:] = held
-        kernels.acted_on_step(dist, self._appr[0], self._held, self._acted, th["acted_on_radius"],
+        kernels.acted_on_step(dist, self._DA[1, 0], self._held, self._acted, th["acted_on_radius"],
                               th["approach_speed"], th["acted_on_hold"], th["recede_speed"])
         acted = self._acted.tolist()
         for h in range(H):

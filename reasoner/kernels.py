@@ -24,7 +24,7 @@ from numba import njit
 
 __all__ = ["object_axes", "object_axes_rows", "hand_object", "window_speeds", "pair_geometry",
            "prefix_push", "acted_on_step", "acted_on_run", "boxes_overlap", "assemblies_touch",
-           "stream_frame", "place_objects", "forward_fill", "warm_up"]
+           "ring_push", "stream_frame", "place_objects", "forward_fill", "warm_up"]
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -389,9 +389,9 @@ def warm_up():
     i = np.zeros(1, np.int64)
     window_speeds(np.zeros(1), np.zeros(1), np.zeros(1), z3, z3, q[None].copy(), q[None].copy(),
                   i, i, i, 0.1, np.empty((1, H)), np.empty((1, H)), np.empty((1, H, 3)))
-    prefix_push(0, 0.0, np.zeros((H, 3)), np.zeros((H, 4)), np.zeros(1), np.zeros(1), np.zeros(1),
-                z3, z3, np.zeros((1, H, 4)), np.zeros((1, H, 4)), np.zeros(1), np.zeros((H, 3)),
-                np.zeros((H, 4)), np.zeros((H, 4)), np.ones(H), False)
+    R, RP, RQ = np.zeros((3, 2)), np.zeros((2, 2, H, 3)), np.zeros((2, 2, H, 4))
+    RQ[:, :, :, 3] = 1.0
+    ring_push(0, 0.0, np.zeros((H, 3)), q.copy(), R, RP, RQ, np.zeros(1), np.ones((H, 12)), False)
     acted_on_step(np.zeros((H, O)), np.zeros((H, O)), np.full(H, -1, np.int64),
                   np.full(H, -1, np.int64), 1.0, 1.0, 1.0, 1.0)
     acted_on_run(np.zeros((1, H, O)), np.zeros((1, H, O)), np.full((1, H), -1, np.int64),
@@ -403,20 +403,32 @@ def warm_up():
                   np.zeros(3), 0.0, np.empty(1, np.bool_))
     assemblies_touch(np.zeros((2, 3)), object_axes(np.repeat(q, 2, 0)), np.array([0], np.int64),
                      np.array([1], np.int64), np.zeros((2, 3)), 0.0)
-    stream_frame(np.zeros(1), np.zeros(1), np.zeros(1), z3, z3, q[None].copy(), q[None].copy(), 1,
-                 0, 0, 0, 0.1, z3, np.zeros((1, O, 3)), axes, np.zeros((O, 3)), np.empty((1, H)),
-                 np.empty((1, H)), np.empty((1, H, 3)), np.empty((1, H, O)), np.empty((1, H, O)))
+    stream_frame(R, RP, RQ, 1, 0, 0, 0, 0.1, z3, np.zeros((1, O, 3)), axes, np.zeros((O, 3)),
+                 np.empty((2, 1, H)), np.empty((1, H, 3)), np.empty((2, 1, H, O)), np.empty(3, np.int64))
     _WARM = True
 
 
 @njit(cache=True, error_model="numpy")
-def stream_frame(times, T0, T1, P0, P1, Q0, Q1, n, lo, hi, m, half_w, hand_pos, obj_pos, axes,
-                 half, speed, angular, vel, dist, approach):
+def ring_push(i, t, hp, hq, R, RP, RQ, carry_t, S, has_last):
+    """``prefix_push`` on the streaming form's packed ring (fewer arguments to pass per frame).
+
+    R (3, N): times, T0, T1; RP (2, N, H, 3): P0, P1; RQ (2, N, H, 4): Q0, Q1;
+    S (H, 12): carried position sums, quaternion sums, last raw quaternion, sign.
+    """
+    prefix_push(i, t, hp, hq, R[0], R[1], R[2], RP[0], RP[1], RQ[0], RQ[1], carry_t,
+                S[:, 0:3], S[:, 3:7], S[:, 7:11], S[:, 11], has_last)
+
+
+@njit(cache=True, error_model="numpy")
+def stream_frame(R, RP, RQ, n, lo, hi, m, half_w, hand_pos, obj_pos, axes, half, SA, vel, DA, idx):
     """One frame of the streaming form: find its window, then speeds and hand-object geometry.
 
-    ``lo``/``hi`` are the previous window's bounds (they only move forward);
-    returns the new ones. Calls the same kernels as the batch form.
+    The ring as in ``ring_push``; ``lo``/``hi`` are the previous window's
+    bounds (they only move forward); returns the new ones. Speed and angular
+    speed go to SA (2, 1, H), distance and approach to DA (2, 1, H, O); idx (3,)
+    is scratch. Calls the same kernels as the batch form.
     """
+    times = R[0]
     t = times[m]
     while times[lo] < t - half_w:
         lo += 1
@@ -424,10 +436,8 @@ def stream_frame(times, T0, T1, P0, P1, Q0, Q1, n, lo, hi, m, half_w, hand_pos, 
         hi = m
     while hi + 1 < n and times[hi + 1] <= t + half_w:
         hi += 1
-    il = np.empty(1, np.int64)
-    ik = np.empty(1, np.int64)
-    ih = np.empty(1, np.int64)
-    il[0], ik[0], ih[0] = lo, m, hi
-    window_speeds(times, T0, T1, P0, P1, Q0, Q1, il, ik, ih, half_w * 0.5, speed, angular, vel)
-    hand_object(hand_pos, vel, obj_pos, axes, half, dist, approach)
+    idx[0], idx[1], idx[2] = lo, m, hi
+    window_speeds(times, R[1], R[2], RP[0], RP[1], RQ[0], RQ[1], idx[0:1], idx[1:2], idx[2:3],
+                  half_w * 0.5, SA[0], SA[1], vel)
+    hand_object(hand_pos, vel, obj_pos, axes, half, DA[0], DA[1])
     return lo, hi
