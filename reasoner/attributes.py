@@ -184,10 +184,12 @@ class _Assemblies:
 class AttributeEngine:
     """State carried from frame to frame, shared by the batch and streaming forms.
 
-    Holds the hysteresis state of Moving, the object each hand acts on, the
-    held objects derived from grips (when a recording has no ``held``), the
-    sub-assemblies joined by snaps, and the snap events seen so far
-    (``snaps``: dicts with ``t``, ``frame`` and ``connectors``).
+    Holds the held objects derived from grips (when a recording has no
+    ``held``; arrays the kernels update in place), the sub-assemblies joined
+    by snaps, the snap events seen so far (``snaps``: dicts with ``t``,
+    ``frame`` and ``connectors``), and for the batch form the hysteresis state
+    of Moving and the object each hand acts on (the streaming form keeps
+    those two in its own arrays, next to its other per-frame state).
     """
 
     def __init__(self, header: Header, thresholds: dict):
@@ -197,35 +199,13 @@ class AttributeEngine:
         self.H = H
         self.moving = [False] * H
         self.acted = [-1] * H
-        self.derived_held = [-1] * H
-        self.prev_grip = [0] * H
+        self.derived_held = np.full(H, -1, np.int64)     # updated in place by kernels.held_step
+        self.prev_grip = np.zeros(H, np.int64)
         self.asm = _Assemblies(len(header.objects))
         self.snaps: list[dict] = []
         self.frame_index = 0
         self._pair_keys: dict = {}        # held pair -> pair_key, until the assemblies change
         self._joined: dict = {}           # (members A, members B, pair set) -> any pair joins A and B
-
-    def derive_held(self, grip, held_given, dist):
-        """ObjectInHand of one frame: given by the recording or derived from the grip."""
-        H, th = self.H, self.th
-        held = [-1] * H
-        for h in range(H):
-            g = grip[h]
-            if held_given is not None:
-                held[h] = held_given[h]
-                self.derived_held[h] = held_given[h] if g else -1
-            else:
-                if g and not self.prev_grip[h]:
-                    row = dist[h]
-                    o = int(np.argmin(row)) if len(row) else -1
-                    others = [self.derived_held[k] for k in range(H) if k != h]
-                    ok = o >= 0 and row[o] <= th["grasp_radius"] and o not in others
-                    self.derived_held[h] = o if ok else -1
-                elif not g:
-                    self.derived_held[h] = -1
-                held[h] = self.derived_held[h]
-            self.prev_grip[h] = g
-        return held
 
     def apply_events(self, t, frame, events):
         for ev in events:
@@ -430,12 +410,14 @@ def _batch_chunk(engine: AttributeEngine, tl: _HandTimeline, c: Chunk, half_w: f
     if all(h is not None for h in c.held):
         held = np.asarray(c.held, np.int32).reshape(n, H)
         if n:
-            engine.derived_held = [int(v) if g else -1 for v, g in zip(held[-1], c.grip[-1])]
-            engine.prev_grip = [int(g) for g in c.grip[-1]]
-    else:
-        grip = c.grip.tolist()
-        held = np.array([engine.derive_held(grip[k], c.held[k], dist[k]) for k in range(n)],
-                        np.int32).reshape(n, H)
+            engine.derived_held[:] = np.where(c.grip[-1] != 0, held[-1], -1)
+            engine.prev_grip[:] = c.grip[-1]
+    else:                              # some frames without held: derived from the grip
+        given = np.array([h is not None for h in c.held], np.bool_)
+        held_in = np.array([h if h is not None else (-1,) * H for h in c.held], np.int64).reshape(n, H)
+        held = np.empty((n, H), np.int64)
+        kernels.held_run(c.grip.astype(np.int64), held_in, given, dist, engine.derived_held,
+                         engine.prev_grip, th["grasp_radius"], held)
     out.in_hand[:] = held
     for h in range(H):
         on = (speed[:, h] > th["speed_on"]) | (angular[:, h] > th["angular_on"])
@@ -507,8 +489,16 @@ class StreamingAttributes:
         self._SA, self._vel = np.empty((2, 1, H)), np.empty((1, H, 3))      # speed, angular speed
         self._DA = np.empty((2, 1, H, O))                                    # distance, approach
         self._idx = np.empty(3, np.int64)
-        self._held = np.empty(H, np.int64)
-        self._acted = np.full(H, -1, np.int64)   # ObjectActedOn state, updated by the kernel
+        # per-frame state, updated in place by kernels.frame_state
+        self._HA = np.full((2, H), -1, np.int64)   # ObjectInHand, ObjectActedOn (the latter carried)
+        self._held, self._acted = self._HA[0], self._HA[1]
+        self._moving = np.zeros(H, np.bool_)
+        self._held_in = np.full(H, -1, np.int64)
+        self._grip = np.zeros(H, np.int64)
+        th = self.engine.th
+        self._th = np.array([th[k] for k in ("speed_on", "speed_off", "angular_on", "angular_off",
+                                             "acted_on_radius", "approach_speed", "acted_on_hold",
+                                             "recede_speed", "grasp_radius")], np.float64)
         self._pd, self._pc = np.empty(1), np.empty(1, np.bool_)
         self._members: dict = {}         # pair key -> the two assemblies' object indices (arrays)
 
@@ -597,18 +587,14 @@ class StreamingAttributes:
             self._R, self._RP, self._RQ, self._n, self._lo, self._hi, m, self.half_w,
             f.hand_pos[None], f.obj_pos[None], A, e.geo.half, self._SA, self._vel, self._DA, self._idx)
         speed, angular = self._SA[:, 0].tolist()
-        dist = self._DA[0, 0]
-        held = e.derive_held(f.grip, f.held, dist)
-        self._held[:] = held
-        kernels.acted_on_step(dist, self._DA[1, 0], self._held, self._acted, th["acted_on_radius"],
-                              th["approach_speed"], th["acted_on_hold"], th["recede_speed"])
-        acted = self._acted.tolist()
-        for h in range(H):
-            if e.moving[h]:
-                e.moving[h] = speed[h] > th["speed_off"] or angular[h] > th["angular_off"]
-            else:
-                e.moving[h] = speed[h] > th["speed_on"] or angular[h] > th["angular_on"]
-        moving = tuple(e.moving)
+        given = f.held is not None
+        if given:
+            self._held_in[:] = f.held
+        self._grip[:] = f.grip
+        kernels.frame_state(self._grip, self._held_in, given, self._DA, self._SA, e.derived_held,
+                            e.prev_grip, self._held, self._acted, self._moving, self._th)
+        held, acted = self._HA.tolist()
+        moving = tuple(self._moving.tolist())
         fa = FrameAttributes(f.line, t, moving, tuple(held), tuple(acted),
                              tuple(map(bool, f.grip)), tuple(speed), tuple(angular),
                              False, any(moving))

@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["object_axes", "object_axes_rows", "hand_object", "window_speeds", "pair_geometry",
-           "prefix_push", "acted_on_step", "acted_on_run", "boxes_overlap", "assemblies_touch",
+           "prefix_push", "held_step", "held_run", "frame_state", "acted_on_step", "acted_on_run", "boxes_overlap", "assemblies_touch",
            "ring_push", "stream_frame", "place_objects", "forward_fill", "warm_up"]
 
 
@@ -257,6 +257,74 @@ def acted_on_step(dist, approach, held, acted, radius, approach_speed, hold, rec
 
 
 @njit(cache=True, error_model="numpy")
+def held_step(grip, held_in, given, dist, derived, prev_grip, grasp_radius, out):
+    """ObjectInHand of one frame for each hand into ``out`` (H,).
+
+    Given by the recording (``given``: ``held_in``), or derived from the grip:
+    a grip that closes takes the nearest object (the first of equals; the
+    first NaN distance, as ``np.argmin``) when it is within ``grasp_radius``
+    and no other hand holds it, and keeps it while closed. ``derived`` and
+    ``prev_grip`` (H,) carry that state from frame to frame.
+    """
+    H, O = dist.shape[0], dist.shape[1]
+    for h in range(H):
+        g = grip[h]
+        if given:
+            out[h] = held_in[h]
+            derived[h] = held_in[h] if g else -1
+        else:
+            if g and not prev_grip[h]:
+                o = -1
+                if O > 0:
+                    o = 0
+                    best = dist[h, 0]
+                    if best == best:
+                        for j in range(1, O):
+                            d = dist[h, j]
+                            if d != d:
+                                o = j
+                                break
+                            if d < best:
+                                best = d
+                                o = j
+                ok = o >= 0 and dist[h, o] <= grasp_radius
+                for k in range(H):
+                    if k != h and derived[k] == o:
+                        ok = False
+                derived[h] = o if ok else -1
+            elif not g:
+                derived[h] = -1
+            out[h] = derived[h]
+        prev_grip[h] = g
+
+
+@njit(cache=True, error_model="numpy")
+def held_run(grip, held_in, given, dist, derived, prev_grip, grasp_radius, out):
+    """``held_step`` frame after frame (the batch form): grip, held_in, out (n, H); given (n,); dist (n, H, O)."""
+    for k in range(grip.shape[0]):
+        held_step(grip[k], held_in[k], given[k], dist[k], derived, prev_grip, grasp_radius, out[k])
+
+
+@njit(cache=True, error_model="numpy")
+def frame_state(grip, held_in, given, DA, SA, derived, prev_grip, held, acted, moving, th):
+    """The streaming form's per-frame state after its geometry, in one call.
+
+    ObjectInHand (``held_step``), ObjectActedOn (``acted_on_step``) and Moving
+    with hysteresis; DA (2, 1, H, O) distance and approach, SA (2, 1, H) speed
+    and angular speed; ``th``: speed on/off, angular on/off, acted-on radius,
+    approach speed, hold, recede speed, grasp radius.
+    """
+    held_step(grip, held_in, given, DA[0, 0], derived, prev_grip, th[8], held)
+    acted_on_step(DA[0, 0], DA[1, 0], held, acted, th[4], th[5], th[6], th[7])
+    for h in range(moving.shape[0]):
+        sp, an = SA[0, 0, h], SA[1, 0, h]
+        if moving[h]:
+            moving[h] = sp > th[1] or an > th[3]
+        else:
+            moving[h] = sp > th[0] or an > th[2]
+
+
+@njit(cache=True, error_model="numpy")
 def acted_on_run(dist, approach, held, acted, radius, approach_speed, hold, recede_speed, out):
     """ObjectActedOn over n frames (the batch form): ``acted_on_step`` frame after frame.
 
@@ -396,6 +464,13 @@ def warm_up():
                   np.full(H, -1, np.int64), 1.0, 1.0, 1.0, 1.0)
     acted_on_run(np.zeros((1, H, O)), np.zeros((1, H, O)), np.full((1, H), -1, np.int64),
                  np.full(H, -1, np.int64), 1.0, 1.0, 1.0, 1.0, np.empty((1, H), np.int64))
+    mi = np.full(H, -1, np.int64)
+    held_run(np.zeros((1, H), np.int64), mi[None].copy(), np.zeros(1, np.bool_), np.zeros((1, H, O)),
+             mi.copy(), np.zeros(H, np.int64), 0.1, np.empty((1, H), np.int64))
+    for given in (False, True):
+        frame_state(np.zeros(H, np.int64), mi.copy(), given, np.zeros((2, 1, H, O)), np.zeros((2, 1, H)),
+                    mi.copy(), np.zeros(H, np.int64), mi.copy(), mi.copy(), np.zeros(H, np.bool_),
+                    np.zeros(9))
     pair_geometry(np.zeros((1, 2, 3)), object_axes(np.repeat(q, 2, 0))[None],
                   np.array([0, 1], np.int64), np.zeros((2, 3, 3)), np.array([0, 1], np.int64),
                   0.1, 0.1, np.empty(1), np.empty(1, np.bool_))
