@@ -226,49 +226,29 @@ def _to_term(value, prefixes):
 
 
 class _Shortener:
-    """Terms as table cells: IRIs with the longest matching prefix, literals plain.
-
-    Results of long task graphs repeat the same few namespaces thousands of
-    times, so the prefix found for an IRI's namespace part is remembered.
-    """
+    """Terms as table cells: IRIs with the longest matching prefix, literals plain."""
 
     def __init__(self, prefixes: Mapping[str, str]):
-        self.by_len = sorted(prefixes.items(), key=lambda kv: -len(kv[1]))
-        self.ns = dict(prefixes)
-        self.memo: dict[str, str] = {}
-        self.cells: dict[str, str] = {}
+        # (namespace, "prefix:"), longest namespace first; the same with "<" for TSV cells
+        self.by_len = [(ns, f"{p}:") for p, ns in sorted(prefixes.items(), key=lambda kv: -len(kv[1]))]
+        self.lt = [("<" + ns, pc, len(ns) + 1) for ns, pc in self.by_len]
 
     def iri(self, iri: str) -> str:
-        cut = max(iri.rfind("#"), iri.rfind("/")) + 1
-        head = iri[:cut]
-        hit = self.memo.get(head)
-        if hit is None:
-            hit = ""
-            for p, ns in self.by_len:
-                if head.startswith(ns):
-                    hit = p
-                    break
-            self.memo[head] = hit
-        if hit:
-            return f"{hit}:{iri[len(self.ns[hit]):]}"
-        for p, ns in self.by_len:                 # a namespace longer than the head
+        for ns, pc in self.by_len:
             if iri.startswith(ns):
-                return f"{p}:{iri[len(ns):]}"
+                return pc + iri[len(ns):]
         return f"<{iri}>"
 
     def tsv(self, cell: str) -> str:
         """A cell of SPARQL TSV results (a term in Turtle syntax) as a table cell."""
-        hit = self.cells.get(cell)
-        if hit is None:
-            hit = self.cells[cell] = self._tsv(cell)
-        return hit
-
-    def _tsv(self, cell: str) -> str:
         if not cell:
             return ""
         c0 = cell[0]
         if c0 == "<":
-            return self.iri(cell[1:-1])
+            for lt, pc, k in self.lt:
+                if cell.startswith(lt):
+                    return pc + cell[k:-1]
+            return cell
         if c0 == '"':
             end = cell.rfind('"')
             lex, suffix = cell[1:end], cell[end + 1:]
@@ -326,7 +306,8 @@ def _short(term, prefixes: Mapping[str, str]) -> str:
 
 
 def _table(rows: list[list[str]], header: list[str]) -> str:
-    widths = [max([len(h)] + [len(r[k]) for r in rows]) for k, h in enumerate(header)]
+    cols = list(zip(*rows)) if rows else [()] * len(header)
+    widths = [max(len(h), max(map(len, set(col)), default=0)) for h, col in zip(header, cols)]
     fmt = "  ".join(f"{{:<{w}}}" for w in widths).format
     lines = [fmt(*header).rstrip(), "  ".join("-" * w for w in widths)]
     lines += [fmt(*r).rstrip() for r in rows]
@@ -403,12 +384,14 @@ def run_query(source, query: str, fmt: str = "table", bindings: Mapping[str, obj
     if fmt != "table":
         return result.serialize(format=_RESULTS[fmt]).decode("utf-8")
     names = [v.value for v in result.variables]
-    # SPARQL TSV is written by the engine in one go; turning its cells into
-    # table cells (memoised: results repeat the same terms) is about four
-    # times faster than reading each solution's terms from Python
+    # SPARQL TSV is written by the engine in one go; each distinct cell is
+    # converted once (results repeat the same terms) and the rest is dict
+    # look-ups: several times faster than reading each solution's terms
     lines = result.serialize(format=ox.QueryResultsFormat.TSV).decode("utf-8").split("\n")
-    cell = _Shortener(prefixes).tsv
-    rows = [[cell(c) for c in line.split("\t")] for line in lines[1:-1]]
+    raw = [line.split("\t") for line in lines[1:-1]]
+    conv = _Shortener(prefixes).tsv
+    seen = {c: conv(c) for c in set().union(*raw)} if raw else {}
+    rows = [[seen[c] for c in r] for r in raw]
     return _table(rows, names)
 
 
