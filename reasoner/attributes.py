@@ -123,25 +123,24 @@ class _Geometry:
                               np.array([c.up for c in cs], float).reshape(-1, 3)))
             for j, c in enumerate(cs):
                 self.conn_index[f"{o.id}.{c.id}"] = (i, j)
+        # each object's connectors as pair_geometry takes them: owner, (pos, forward, up)
+        self._own = [np.full(len(cp), i, np.int64) for i, (cp, _, _) in enumerate(self.conn)]
+        self._local = [np.stack([cp, cf, cu], axis=1) for cp, cf, cu in self.conn]
         self._pairs: dict = {}
 
     def pair_connectors(self, ma, mb):
         """Connectors of two sub-assemblies for :func:`kernels.pair_geometry` (cached), or None."""
         key = (ma, mb)
         hit = self._pairs.get(key, False)
-        if hit is False:
-            objs, local, side = [], [], []
-            for s_, members in enumerate((ma, mb)):
-                for o in members:
-                    cp, cf, cu = self.conn[o]
-                    for j in range(len(cp)):
-                        objs.append(o)
-                        local.append([cp[j], cf[j], cu[j]])
-                        side.append(s_)
+        if hit is False:         # a new pair (the first two-hand frame of it): keep it quick
+            na = sum(len(self._own[o]) for o in ma)
+            nb = sum(len(self._own[o]) for o in mb)
             hit = None
-            if 0 in side and 1 in side:
-                hit = (np.array(objs, np.int64), np.array(local, np.float64).reshape(-1, 3, 3),
-                       np.array(side, np.int64))
+            if na and nb:
+                members = ma + mb
+                hit = (np.concatenate([self._own[o] for o in members]),
+                       np.concatenate([self._local[o] for o in members]),
+                       np.repeat(np.array([0, 1], np.int64), [na, nb]))
             self._pairs[key] = hit
         return hit
 
@@ -170,6 +169,8 @@ class _Assemblies:
             self._members.clear()
 
     def members(self, i: int) -> tuple[int, ...]:
+        if self.parent[i] == i and self.parent.count(i) == 1:
+            return (i,)              # nothing is joined to i (always so before the first snap)
         r = self.find(i)
         m = self._members.get(r)
         if m is None:
