@@ -171,7 +171,7 @@ def reason(path, model: ActivityModel, *, allow_truncated: bool = False,
             # the reader hands out one dict per distinct truth value, repeated
             # frame after frame: look each run up once
             rows = []
-            prev, r = rows, None
+            prev, r = object(), None            # no truth dict is this object
             for tr in truth_all:
                 if tr is not prev:
                     prev, d = tr, tr or {}

@@ -51,7 +51,7 @@ def bullet_client(mode: int = pybullet.DIRECT) -> BulletClient:
         client = BulletClient(connection_mode=mode)
         try:
             ctypes.CDLL(None).fflush(None)
-        except (OSError, AttributeError):  # pragma: no cover - no C library to flush
+        except (OSError, AttributeError, TypeError):  # pragma: no cover - no C library to flush
             pass
     finally:
         os.dup2(saved, 1)
