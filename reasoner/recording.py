@@ -471,21 +471,13 @@ def _slow_frame(raw: bytes, names: _Names) -> tuple[dict, set[str]]:
             unknown.update(f"frame.objects.*.{k}" for k in pose if k not in _POSE_FIELDS)
             co[o] = {"pos": pos, "quat": quat}
         clean["objects"] = co
-    if obj.get("held") is not None:
-        names.held(_dict(obj["held"], "held"))
-        clean["held"] = obj["held"]
-    if obj.get("contacts") is not None:
-        names.contacts(_list(obj["contacts"], "contacts"))
-        clean["contacts"] = obj["contacts"]
-    if obj.get("connectable") is not None:
-        names.connectable(_list(obj["connectable"], "connectable"))
-        clean["connectable"] = obj["connectable"]
-    if obj.get("events") is not None:
-        names.events(_list(obj["events"], "events"))
-        clean["events"] = obj["events"]
-    if obj.get("truth") is not None:
-        names.truth(_dict(obj["truth"], "truth"))
-        clean["truth"] = obj["truth"]
+    for key, shape, check in (("held", _dict, names.held), ("contacts", _list, names.contacts),
+                              ("connectable", _list, names.connectable), ("events", _list, names.events),
+                              ("truth", _dict, names.truth)):
+        value = obj.get(key)
+        if value is not None:
+            check(shape(value, key))
+            clean[key] = value
     return clean, unknown
 
 
