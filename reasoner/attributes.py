@@ -65,7 +65,7 @@ def _axes(obj_quat):
     return out
 
 
-def _pair_kernel(obj_pos, obj_quat, axes, ma, mb, ha, hb, geo, th, need_connect, need_collide):
+def _pair_kernel(obj_pos, axes, ma, mb, ha, hb, geo, th, need_connect, need_collide):
     """Two-hand geometry for frames whose held assemblies are ``ma`` and ``mb``.
 
     Returns distance (n,), connect (n,) or None, collide (n,) or None.
@@ -269,7 +269,7 @@ def _alloc(n, H):
         collide=np.zeros(n, bool), connect=np.zeros(n, bool), distance=np.full(n, np.nan))
 
 
-def _fill_pairs(engine, out, rows, keys, obj_pos, obj_quat, axes, contacts, connectable):
+def _fill_pairs(engine, out, rows, keys, obj_pos, axes, contacts, connectable):
     """Two-hand attributes for the frames ``rows`` (indices into out and the pose arrays)."""
     th, geo = engine.th, engine.geo
     groups: dict = {}
@@ -279,7 +279,7 @@ def _fill_pairs(engine, out, rows, keys, obj_pos, obj_quat, axes, contacts, conn
         idx = np.asarray(idx)
         need_connect = any(connectable[i] is None for i in idx)
         need_collide = any(contacts[i] is None for i in idx)
-        distance, conn, coll = _pair_kernel(obj_pos[idx], obj_quat[idx], axes[idx], ma, mb, ha, hb,
+        distance, conn, coll = _pair_kernel(obj_pos[idx], axes[idx], ma, mb, ha, hb,
                                             geo, th, need_connect, need_collide)
         out.both_valid[idx] = True
         out.distance[idx] = distance
@@ -449,7 +449,7 @@ def _batch_chunk(engine: AttributeEngine, tl: _HandTimeline, c: Chunk, half_w: f
                     keys.append(key)
                     rows.append(k)
     if rows:
-        _fill_pairs(engine, out, rows, keys, c.obj_pos, c.obj_quat, A, c.contacts, c.connectable)
+        _fill_pairs(engine, out, rows, keys, c.obj_pos, A, c.contacts, c.connectable)
     engine.frame_index += n
     return out
 
@@ -574,7 +574,7 @@ class StreamingAttributes:
         return out
 
     def _emit(self, f: FrameInput, m: int) -> "FrameAttributes":
-        e, th, H = self.engine, self.engine.th, self.engine.H
+        e = self.engine
         t = f.t
         q = f.obj_quat
         if q is not self._pose_key:

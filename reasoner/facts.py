@@ -172,10 +172,10 @@ def _format_of(path: str, fmt: str | None) -> str:
         fmt = {".nt": "nt", ".ttl": "ttl"}.get(ext)
         if fmt is None:
             raise FactsError(f"{path}: cannot tell the RDF format from the extension (use .nt or .ttl)")
-    fmt = {"ntriples": "nt", "nt": "nt", "n-triples": "nt", "turtle": "ttl", "ttl": "ttl"}.get(fmt.lower())
-    if fmt is None:
+    known = {"ntriples": "nt", "nt": "nt", "n-triples": "nt", "turtle": "ttl", "ttl": "ttl"}.get(fmt.lower())
+    if known is None:
         raise FactsError(f"unknown facts format {fmt!r} (use 'nt' or 'ttl')")
-    return fmt
+    return known
 
 
 def write_facts(path, header: Header, attributes_iter: Iterable[Attributes],

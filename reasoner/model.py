@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 from collections import Counter
 from dataclasses import dataclass, field
 from importlib import resources
@@ -156,9 +157,10 @@ class _CartTree:
             for v in a.values:
                 cols.append((a, v))
         X = np.zeros((len(rows), len(cols)))
+        at = {a: k for k, a in enumerate(self.attributes_)}
         for i, r in enumerate(rows):
             for j, (a, v) in enumerate(cols):
-                X[i, j] = 1.0 if r[self.attributes_.index(a)] == v else 0.0
+                X[i, j] = 1.0 if r[at[a]] == v else 0.0
         return X
 
     def predict_one(self, row):
@@ -273,7 +275,6 @@ class ActivityModel:
 
 
 def _prefix_nodes(line: str, scope: str) -> str:
-    import re
     return re.sub(r"\bN(\d+)\b", lambda m: f"{scope}_N{m.group(1)}", line)
 
 

@@ -39,7 +39,6 @@ class OnlineRecogniser:
     """
 
     def __init__(self, header: Header, model: ActivityModel):
-        self.header, self.model = header, model
         self.attrs = StreamingAttributes(header, model.rules.thresholds)
         self.seg = StreamingSegmenter(model.classes, header.hands,
                                       tuple(o.id for o in header.objects))
@@ -48,8 +47,8 @@ class OnlineRecogniser:
         self.names = model.classes
         th = model.rules.thresholds
         pairs = onset_pairs(model.rules, model.classes)
-        self.max_back = int(round(th["onset_max_back"] * header.rate_hz))
-        self.delays = [OnsetDelay(pairs, th["onset_floor"], self.max_back) for _ in header.hands]
+        max_back = int(round(th["onset_max_back"] * header.rate_hz))
+        self.delays = [OnsetDelay(pairs, th["onset_floor"], max_back) for _ in header.hands]
         self.held: deque = deque()        # frames waiting for their onset decision
 
     def _codes(self, a):
@@ -64,7 +63,7 @@ class OnlineRecogniser:
         return hc, bc, ih, ao, a.speed
 
     def _finish(self, item, hc) -> tuple[FrameLabels, list[Segment]]:
-        line, t, _, bc, ih, ao = item
+        line, t, bc, ih, ao = item
         segs = self.seg.push(t, hc, bc, ih, ao)
         names = self.names
         return FrameLabels(line, t, tuple(names[c] for c in hc),
@@ -78,7 +77,7 @@ class OnlineRecogniser:
         final = [[] for _ in delays]
         for a in attrs:
             hc, bc, ih, ao, sp = self._codes(a)
-            self.held.append((a.line, a.t, hc, bc, ih, ao))
+            self.held.append((a.line, a.t, bc, ih, ao))
             for h, d in enumerate(delays):
                 final[h] += d.push(hc[h], sp[h])
         if flush:
@@ -88,8 +87,7 @@ class OnlineRecogniser:
         for codes in zip(*final):
             lab, s = self._finish(self.held.popleft(), list(codes))
             labels.append(lab)
-            if s:
-                segs += s
+            segs += s
         return labels, segs
 
     def push(self, frame: FrameInput) -> tuple[list[FrameLabels], list[Segment]]:

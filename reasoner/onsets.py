@@ -15,6 +15,8 @@ frames), and both forms give the same labels.
 """
 from __future__ import annotations
 
+from collections import deque
+
 import numpy as np
 
 from .rules import Rules
@@ -52,7 +54,6 @@ def refine_onsets(codes: np.ndarray, speed: np.ndarray, pairs: dict[int, set[int
     if n < 2 or not pairs:
         return codes
     change = np.flatnonzero(codes[1:] != codes[:-1]) + 1
-    sp = speed
     for k in change.tolist():
         if k < max(start, 1):
             continue
@@ -61,7 +62,7 @@ def refine_onsets(codes: np.ndarray, speed: np.ndarray, pairs: dict[int, set[int
             continue
         j = k - 1
         lim = max(0, k - max_back)
-        while j >= lim and codes[j] == x and sp[j] > floor and sp[j] < sp[j + 1]:
+        while j >= lim and codes[j] == x and speed[j] > floor and speed[j] < speed[j + 1]:
             codes[j] = y
             j -= 1
     return codes
@@ -75,7 +76,6 @@ class OnsetDelay:
     """
 
     def __init__(self, pairs: dict[int, set[int]], floor: float, max_back: int):
-        from collections import deque
         self.pairs, self.floor, self.max_back = pairs, floor, max_back
         self.buf = deque()          # [code, speed] of frames not yet final
         self.prev_orig = None

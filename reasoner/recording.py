@@ -565,7 +565,6 @@ class _FrameReader:
     """State of one pass over the frames of a recording."""
 
     def __init__(self, header: Header, report: ReadReport, path: str, skip: bool):
-        self.header = header
         self.names = _Names(header)
         self.report = report
         self.path = path
@@ -600,7 +599,7 @@ class _FrameReader:
     def explain(self, raw: bytes, fallback: str) -> _Bad:
         """The precise reason a line the fast path rejected is wrong."""
         try:
-            clean, unknown = _slow_frame(raw, self.names)
+            _slow_frame(raw, self.names)
         except _Bad as e:
             return e
         return _Bad("", fallback)
@@ -1140,7 +1139,8 @@ class Recording:
     def _read_header(self) -> tuple[int, Header]:
         line = 0
         # A cut gzip stream is reported by chunks(); here only the first line matters.
-        for raw in _file_lines(self.path, ReadReport(self.path), True):
+        report = ReadReport(self.path)
+        for raw in _file_lines(self.path, report, True):
             line += 1
             if line == 1 and raw.startswith(b"\xef\xbb\xbf"):
                 raw = raw[3:]
@@ -1153,6 +1153,8 @@ class Recording:
             except ValueError as e:
                 raise RecordingError(self.path, line, None, f"header is not valid JSON ({e})") from None
             return line, parse_header(obj, line, path=self.path, report=self.report)
+        if report.truncated:
+            raise RecordingError(self.path, 1, None, "corrupt gzip: compressed stream ends before the header line")
         raise RecordingError(self.path, None, None, "empty file: no header line")
 
     def chunks(self) -> Iterator[Chunk]:

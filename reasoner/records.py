@@ -16,10 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 __all__ = ["Connector", "ObjectSpec", "Header", "Chunk", "Skipped", "ReadReport",
-           "Attributes", "Segment",
-           "NOTHING"]
-
-NOTHING = -1
+           "Attributes", "Segment"]
 
 
 @dataclass(frozen=True)
@@ -52,16 +49,6 @@ class Header:
     task: str = ""
     source: str = ""
     extra: dict = field(default_factory=dict, compare=False)
-
-    def object_index(self, object_id: str) -> int:
-        return self._object_index()[object_id]
-
-    def _object_index(self) -> dict[str, int]:
-        cache = self.__dict__.get("_oi")
-        if cache is None:
-            cache = {o.id: i for i, o in enumerate(self.objects)}
-            object.__setattr__(self, "_oi", cache)
-        return cache
 
 
 @dataclass

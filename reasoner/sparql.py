@@ -301,10 +301,6 @@ def _unescape(lex: str) -> str:
     return _ECHAR.sub(one, lex)
 
 
-def _short(term, prefixes: Mapping[str, str]) -> str:
-    return _Shortener(prefixes)(term)
-
-
 def _table(rows: list[list[str]], header: list[str]) -> str:
     cols = list(zip(*rows)) if rows else [()] * len(header)
     widths = [max(len(h), max(map(len, set(col)), default=0)) for h, col in zip(header, cols)]

@@ -521,8 +521,6 @@ def _draw_png(G: nx.DiGraph, path: str) -> None:
     for n in nodes:
         d = G.nodes[n]
         ch = d.get("channel")
-        if ch == "any":
-            ch = "any"
         pos[n] = (d.get("index", 0) * 3.0, lanes.get(ch, -len(order)) * 1.6)
     width = min(250.0, max(8.0, 2.0 * len(nodes)))
     height = max(3.0, 1.3 * len(order))

@@ -101,8 +101,10 @@ def test_tolerate_and_json(wrong):
     assert data["disagreements"][0]["values"] == REACH
     assert len(data["uncovered"]) == 23
     wrong.tolerate = 1
-    assert wrong.ok and wrong.to_dict()["ok"] is True
-    wrong.tolerate = 0
+    try:
+        assert wrong.ok and wrong.to_dict()["ok"] is True
+    finally:
+        wrong.tolerate = 0                  # the fixture is shared by the module's tests
 
 
 class BadExport:

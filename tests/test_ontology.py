@@ -15,15 +15,15 @@ from rdflib.namespace import OWL, RDF, RDFS
 from vrdemo.reasoner import ontology_gen as gen
 from vrdemo.reasoner.namespace import (ACTIVITIES_IRI, BASE, ONTOLOGY_IRI, SOMA,
                                        VERSION_IRI, VR)
+from vrdemo.reasoner import owl
 from vrdemo.reasoner.rules import load_rules
 
 ONTO = gen.ontology_dir()
 EXTRA = Path(__file__).parent / "data" / "ontology"
 HAVE_JAVA = True
 try:
-    from vrdemo.reasoner import owl
     owl.java_executable()
-except Exception:  # noqa: BLE001 - no Java (or no owlready2): the java tests skip
+except owl.ReasonerUnavailable:      # no Java: the java tests skip
     HAVE_JAVA = False
 java = pytest.mark.skipif(not HAVE_JAVA, reason="needs a Java runtime")
 

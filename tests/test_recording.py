@@ -72,7 +72,8 @@ def chunks_equal(a, b):
 def test_plain_reads_shapes_and_report(tmp_path):
     h, c, r = read_recording(write(tmp_path, frames(5)))
     assert h.hands == ("left", "right") and [o.id for o in h.objects] == ["rod_1", "node_1"]
-    assert h.objects[0].connectors[1] == h.objects[0].connectors[1]
+    c1 = h.objects[0].connectors[1]
+    assert (c1.id, c1.pos, c1.forward, c1.up) == ("b", (0, 0, -0.15), (0, 0, -1), (0, 1, 0))
     assert len(c) == 5 and c.hand_pos.shape == (5, 2, 3) and c.obj_quat.shape == (5, 2, 4)
     assert c.grip.dtype == np.int8 and c.grip.tolist() == [[1, 0]] * 5
     assert c.line.tolist() == [2, 3, 4, 5, 6]
@@ -349,7 +350,7 @@ def test_corrupt_gzip(tmp_path):
 def test_not_gzip_at_all(tmp_path):
     p = tmp_path / "x.jsonl.gz"
     p.write_bytes(b"\x1f\x8b\x08\x00garbage")
-    with pytest.raises(RecordingError, match="gzip"):
+    with pytest.raises(RecordingError, match=r"x\.jsonl\.gz: line 1: corrupt gzip"):
         read_recording(p)
 
 
@@ -452,7 +453,7 @@ FRAME_CASES = [
     (bad(t="1.0"), "t", "number"),
     (bad(t=True), "t", "number"),
     (bad(t=NAN), "t", "NaN"),
-    (bad(hands__left__grip=True), "hands.left.grip", ""),
+    (bad(hands__left__grip=True), "hands.left.grip", "0 or 1"),
     (bad(hands__left__grip=0.5), "hands.left.grip", "0 or 1"),
     (bad(hands__left__grip=KeyError), "hands.left.grip", "missing"),
     (bad(hands__right__pos=[0, True, 0]), "hands.right.pos[1]", "number"),

@@ -179,9 +179,8 @@ def cmd_reason(args) -> int:
     _check_output(args.taskgraph, [".ttl", ".nt", ".graphml", ".dot", ".png"], "--taskgraph")
     _check_output(args.png, [".png"], "--png")
     model = _model(args)
-    from contextlib import ExitStack
     from vrdemo.reasoner.atomic import atomic_path
-    with ExitStack() as outputs:       # every output appears at the end, or none does
+    with contextlib.ExitStack() as outputs:       # every output appears at the end, or none does
         tmp = {k: outputs.enter_context(atomic_path(v)) if v else None
                for k, v in (("frames", args.frames), ("facts", args.facts), ("segments", args.segments),
                             ("taskgraph", args.taskgraph), ("png", args.png))}
