@@ -407,18 +407,15 @@ def _batch_chunk(engine: AttributeEngine, tl: _HandTimeline, c: Chunk, half_w: f
     out.speed[:] = speed
     out.angular[:] = angular
     out.closed[:] = c.grip.astype(bool)
-    # ObjectInHand: straight from the recording when every frame has it
-    if all(h is not None for h in c.held):
-        held = np.asarray(c.held, np.int32).reshape(n, H)
-        if n:
-            engine.derived_held[:] = np.where(c.grip[-1] != 0, held[-1], -1)
-            engine.prev_grip[:] = c.grip[-1]
-    else:                              # some frames without held: derived from the grip
-        given = np.array([h is not None for h in c.held], np.bool_)
+    # ObjectInHand: given by the recording, or derived from the grip where a frame has no held
+    given = np.array([h is not None for h in c.held], np.bool_)
+    if given.all():
+        held_in = np.asarray(c.held, np.int64).reshape(n, H)
+    else:
         held_in = np.array([h if h is not None else (-1,) * H for h in c.held], np.int64).reshape(n, H)
-        held = np.empty((n, H), np.int64)
-        kernels.held_run(c.grip.astype(np.int64), held_in, given, dist, engine.derived_held,
-                         engine.prev_grip, th["grasp_radius"], held)
+    held = np.empty((n, H), np.int64)
+    kernels.held_run(c.grip.astype(np.int64), held_in, given, dist, engine.derived_held,
+                     engine.prev_grip, th["grasp_radius"], held)
     out.in_hand[:] = held
     for h in range(H):
         on = (speed[:, h] > th["speed_on"]) | (angular[:, h] > th["angular_on"])
@@ -426,7 +423,7 @@ def _batch_chunk(engine: AttributeEngine, tl: _HandTimeline, c: Chunk, half_w: f
         out.moving[:, h] = _hysteresis(on, off, engine.moving[h])
     acted = np.array(engine.acted, np.int64)
     acted_out = np.empty((n, H), np.int64)
-    kernels.acted_on_run(dist, approach, held.astype(np.int64), acted, th["acted_on_radius"],
+    kernels.acted_on_run(dist, approach, held, acted, th["acted_on_radius"],
                          th["approach_speed"], th["acted_on_hold"], th["recede_speed"], acted_out)
     out.acted_on[:] = acted_out
     if n:
