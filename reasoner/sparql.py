@@ -13,10 +13,10 @@ prefix that is neither declared nor a default one. The default prefixes
 ``xsd:`` and ``owl:``; a query's own declaration wins.
 
 Example queries ship in ``vrdemo/ontology/queries/*.rq`` (:func:`shipped_query`).
-Queries with a placeholder (``steps_depending_on.rq`` uses ``?step``) are
-answered for all values when it is left unbound, or for one value bound by
-the caller with ``bindings={"step": "data:demo/step/7"}`` (a pre-bound
-variable, SPARQL SEP-0007 substitution).
+A query with a placeholder (``steps_depending_on.rq`` uses ``?step``) says so
+in a ``# requires: ?step`` comment and is refused unbound; the caller binds it
+with ``bindings={"step": "data:demo/step/7"}``, which opens the query's
+pattern with a ``VALUES`` block (:func:`with_values`).
 """
 from __future__ import annotations
 
@@ -30,7 +30,7 @@ import pyoxigraph as ox
 from .namespace import BASE, DATA
 
 __all__ = ["QueryError", "DEFAULT_PREFIXES", "run_query", "load_store", "check_query",
-           "shipped_query", "shipped_queries"]
+           "shipped_query", "shipped_queries", "with_values"]
 
 DEFAULT_PREFIXES = {
     "vr": BASE,
@@ -239,6 +239,23 @@ class _Shortener:
                 return pc + iri[len(ns):]
         return f"<{iri}>"
 
+    def column(self, col) -> list[str]:
+        """A column of TSV cells as table cells: :meth:`tsv` of each, each distinct cell converted once.
+
+        The IRIs are shortened together: an IRI cannot hold ``<`` or a line
+        break, so in the IRIs joined by line breaks ``<namespace`` is found only
+        where a cell starts, and ``str.replace`` does them all at once.
+        """
+        distinct = set(col)
+        iris = [c for c in distinct if c[:1] == "<"]
+        cells = {c: self.tsv(c) for c in distinct if c[:1] != "<"}
+        if iris:
+            text = "\n".join(iris)
+            for ns, pc in self.by_len:
+                text = text.replace("<" + ns, pc)
+            cells.update(zip(iris, [c if c[0] == "<" else c[:-1] for c in text.split("\n")]))
+        return list(map(cells.__getitem__, col))
+
     def tsv(self, cell: str) -> str:
         """A cell of SPARQL TSV results (a term in Turtle syntax) as a table cell."""
         if not cell:
@@ -301,14 +318,30 @@ def _unescape(lex: str) -> str:
     return _ECHAR.sub(one, lex)
 
 
-def _table(rows: list[list[str]], header: list[str]) -> str:
-    cols = list(zip(*rows)) if rows else [()] * len(header)
-    widths = [max(len(h), max(map(len, set(col)), default=0)) for h, col in zip(header, cols)]
-    fmt = "  ".join(f"{{:<{w}}}" for w in widths).format
-    lines = [fmt(*header).rstrip(), "  ".join("-" * w for w in widths)]
-    lines += [fmt(*r).rstrip() for r in rows]
-    lines.append(f"({len(rows)} row{'s' if len(rows) != 1 else ''})")
-    return "\n".join(lines) + "\n"
+def _tsv_table(text: str, names: list[str], short: _Shortener) -> str:
+    """SPARQL TSV results as an aligned text table, cells as :meth:`_Shortener.tsv` gives them.
+
+    A raw tab or line break is never inside a TSV cell (they are escaped), so
+    the cells are one split away, and column ``k`` is every ``len(names)``-th.
+    """
+    n = len(names)
+    rows = text.count("\n") - 1           # the header, then one line per solution
+    body = text[text.find("\n") + 1:-1]
+    flat = body.replace("\n", "\t").split("\t") if rows > 0 and n else []
+    cols = [short.column(flat[k::n]) for k in range(n)]
+    widths = [max(len(h), max(map(len, set(col)), default=0)) for h, col in zip(names, cols)]
+    head = ["  ".join(h.ljust(w) for h, w in zip(names, widths)).rstrip(), "  ".join("-" * w for w in widths)]
+    out = "\n".join(head) + "\n"
+    if rows and n:
+        # each cell padded with its separator, interleaved, joined once
+        cells: list = [None] * (rows * n)
+        for k, (col, w) in enumerate(zip(cols, widths)):
+            cells[k::n] = [c + "\n" for c in col] if k == n - 1 else [c.ljust(w + 2) for c in col]
+        lines = "".join(cells)
+        if any(not c or c[-1].isspace() for c in cols[-1]):
+            lines = "".join(line.rstrip() + "\n" for line in lines.split("\n")[:-1])
+        out += lines
+    return out + f"({rows} row{'s' if rows != 1 else ''})\n"
 
 
 # --------------------------------------------------------------------------- run
@@ -362,12 +395,17 @@ def run_query(source, query: str, fmt: str = "table", bindings: Mapping[str, obj
     store = load_store(source)
     defaults = {p: ns for p, ns in DEFAULT_PREFIXES.items() if p not in declared}
     prefixes = {**DEFAULT_PREFIXES, **declared}
-    subs = None
+    text = query
     if bindings:
-        subs = {ox.Variable(k.lstrip("?$")): _to_term(v, prefixes) for k, v in bindings.items()}
+        text = with_values(query, {k.lstrip("?$"): _to_term(v, prefixes) for k, v in bindings.items()})
     try:
-        result = store.query(query, prefixes=defaults, substitutions=subs)
+        result = store.query(text, prefixes=defaults)
     except SyntaxError as e:
+        if text is not query:
+            try:            # report the position in the query as it was written
+                ox.Store().query(query, prefixes=defaults)
+            except SyntaxError as e0:
+                e = e0
         raise QueryError(_syntax_message(str(e))) from None
     except (OSError, RuntimeError, ValueError) as e:
         raise QueryError(f"query failed: {str(e).splitlines()[0]}") from None
@@ -380,15 +418,11 @@ def run_query(source, query: str, fmt: str = "table", bindings: Mapping[str, obj
     if fmt != "table":
         return result.serialize(format=_RESULTS[fmt]).decode("utf-8")
     names = [v.value for v in result.variables]
-    # SPARQL TSV is written by the engine in one go; each distinct cell is
-    # converted once (results repeat the same terms) and the rest is dict
-    # look-ups: several times faster than reading each solution's terms
-    lines = result.serialize(format=ox.QueryResultsFormat.TSV).decode("utf-8").split("\n")
-    raw = [line.split("\t") for line in lines[1:-1]]
-    conv = _Shortener(prefixes).tsv
-    seen = {c: conv(c) for c in set().union(*raw)} if raw else {}
-    rows = [[seen[c] for c in r] for r in raw]
-    return _table(rows, names)
+    # SPARQL TSV is written by the engine in one go, and is read back column
+    # by column, converting each distinct cell once (answers repeat terms):
+    # several times faster than reading each solution's terms
+    text = result.serialize(format=ox.QueryResultsFormat.TSV).decode("utf-8")
+    return _tsv_table(text, names, _Shortener(prefixes))
 
 
 _RESULTS = {"csv": ox.QueryResultsFormat.CSV, "json": ox.QueryResultsFormat.JSON}
@@ -402,6 +436,62 @@ def _required(query: str) -> list[str]:
         if line.startswith("#") and line[1:].strip().lower().startswith("requires:"):
             out += [v.lstrip("?$") for v in line.split(":", 1)[1].split()]
     return out
+
+
+def with_values(query: str, bindings: Mapping[str, object]) -> str:
+    """The query with its variables bound: a ``VALUES`` block opening its pattern.
+
+    ``bindings`` maps a variable name (without ``?``) to a pyoxigraph term.
+    The block goes right after the ``{`` of the query's WHERE pattern (after
+    the template of a CONSTRUCT), so the values are joined in the same group
+    as the query's own patterns and filters, and the engine plans around them.
+    (pyoxigraph's ``substitutions`` plans as if the variable were free: a
+    path query bound that way ran 1,000 times slower.) A pattern that is
+    only a sub-select is wrapped in a group. The query's text is otherwise
+    unchanged, and the result is as a pre-bound variable gives it.
+
+    Raises
+    ------
+    QueryError
+        A blank node to bind (a query cannot name one), or a query with no
+        pattern to bind in (``DESCRIBE <iri>``).
+
+    Examples
+    --------
+    >>> print(with_values("SELECT ?d WHERE { ?d vr:dependsOn+ ?step }", {"step": ox.NamedNode("http://x/s1")}))
+    SELECT ?d WHERE { VALUES (?step) { (<http://x/s1>) } ?d vr:dependsOn+ ?step }
+    """
+    for name, term in bindings.items():
+        if isinstance(term, ox.BlankNode):
+            raise QueryError(f"cannot bind ?{name} to a blank node (a query cannot name one)")
+    toks = [(m.lastgroup, m.group(), m.start()) for m in _TOKEN.finditer(query)
+            if m.lastgroup not in ("ws", "comment")]
+    i = next((k for k, t in enumerate(toks) if t[0] == "word" and t[1].upper() in _QUERY_FORMS), len(toks))
+    if i < len(toks) and toks[i][1].upper() == "CONSTRUCT" and i + 1 < len(toks) and toks[i + 1][1] == "{":
+        i = _matching(toks, i + 1)          # skip the template
+    open_ = next((k for k in range(i, len(toks)) if toks[k][1] == "{"), None)
+    if open_ is None:
+        raise QueryError("cannot bind variables: the query has no WHERE pattern")
+    names = " ".join(f"?{n}" for n in bindings)
+    block = f"VALUES ({names}) {{ ({' '.join(str(t) for t in bindings.values())}) }}"
+    at = toks[open_][2] + 1
+    if open_ + 1 < len(toks) and toks[open_ + 1][0] == "word" and toks[open_ + 1][1].upper() == "SELECT":
+        end = toks[_matching(toks, open_)][2]
+        return f"{query[:at]} {block} {{{query[at:end]}}} {query[end:]}"
+    return f"{query[:at]} {block}{query[at:]}"
+
+
+def _matching(toks, k: int) -> int:
+    """Index of the ``}`` that closes the ``{`` at token ``k`` (or the last token)."""
+    depth = 0
+    for j in range(k, len(toks)):
+        if toks[j][1] == "{":
+            depth += 1
+        elif toks[j][1] == "}":
+            depth -= 1
+            if depth == 0:
+                return j
+    return len(toks) - 1
 
 
 def _syntax_message(msg: str) -> str:

@@ -4,6 +4,7 @@ import io
 import json
 import time
 
+import networkx as nx
 import pytest
 
 from vrdemo.reasoner.records import Segment
@@ -68,11 +69,23 @@ def test_steps_depending_on_needs_its_step_and_finds_dependents(graph):
     q = shipped_query("steps_depending_on")
     with pytest.raises(QueryError, match=r"needs \?step bound"):
         rows(graph, q)
-    # step 6 depends on steps 0..5 (see the fixture), so it is among their dependents
+    # the answer is what networkx finds along the depends edges, in step order
+    segs, snaps, header = load_demo()
+    G = build_task_graph(segs, snaps, header)
+    deps = nx.DiGraph([(u, v) for u, v, e in G.edges(data=True) if e["depends"]])
+    for n, d in G.nodes(data=True):
+        want = sorted((G.nodes[m]["index"] for m in nx.descendants(deps, n)) if n in deps else [])
+        got = rows(graph, q, bindings={"step": step(d["index"])})
+        assert [r[0] for r in got] == [step(i) for i in want]
+        assert [(r[1], r[2]) for r in got] == [(G.nodes[f"s{i}"]["activity"], G.nodes[f"s{i}"]["channel"])
+                                               for i in want]
+    # step 6 depends on steps 0..5 (see the fixture); any spelling of the IRI binds
     for i in range(6):
-        assert step(6) in [r[1] for r in rows(graph, q, bindings={"step": step(i)})]
-    assert step(2) in [r[1] for r in rows(graph, q, bindings={"step": f"<{step(1)}>"})]
-    assert step(2) not in [r[1] for r in rows(graph, q, bindings={"step": step(3)})]
+        assert step(6) in [r[0] for r in rows(graph, q, bindings={"step": step(i)})]
+    assert step(2) in [r[0] for r in rows(graph, q, bindings={"step": f"<{step(1)}>"})]
+    assert step(2) in [r[0] for r in rows(graph, q, bindings={"step": "data:demo/step/1"})]
+    assert step(2) not in [r[0] for r in rows(graph, q, bindings={"step": step(3)})]
+    assert rows(graph, q, bindings={"step": "data:demo/no-such-step"}) == []
 
 
 def test_table_output_aligned_and_shortened(graph):
@@ -170,3 +183,62 @@ def test_a_task_graph_is_queried_as_it_is(graph):
     G = build_task_graph(segs, snaps, header)
     for name in ("time_per_activity", "connectors_joined", "objects_in_order_taken"):
         assert run_query(G, shipped_query(name)) == run_query(graph, shipped_query(name))
+
+
+def test_bindings_open_the_pattern_with_values():
+    import pyoxigraph as ox
+    from vrdemo.reasoner.sparql import with_values
+    s1, lit = ox.NamedNode("http://x/s1"), ox.Literal("3", datatype=ox.NamedNode("http://www.w3.org/2001/XMLSchema#integer"))
+    v = "VALUES (?s) { (<http://x/s1>) }"
+    assert with_values("SELECT ?o { ?s ?p ?o }", {"s": s1}) == f"SELECT ?o {{ {v} ?s ?p ?o }}"
+    # braces in a comment, a string or before the pattern are not the pattern's
+    q = '# { not here\nSELECT ("{" AS ?b) ?o FROM <http://g/> WHERE { ?s ?p ?o }'
+    assert with_values(q, {"s": s1}).endswith(f"WHERE {{ {v} ?s ?p ?o }}")
+    # CONSTRUCT: after the template; CONSTRUCT WHERE: in its only pattern
+    assert with_values("CONSTRUCT { ?s ?p ?o } WHERE { ?s ?p ?o }", {"s": s1}) == \
+        f"CONSTRUCT {{ ?s ?p ?o }} WHERE {{ {v} ?s ?p ?o }}"
+    assert with_values("CONSTRUCT WHERE { ?s ?p ?o }", {"s": s1}) == f"CONSTRUCT WHERE {{ {v} ?s ?p ?o }}"
+    # a pattern that is only a sub-select is wrapped, so it still parses
+    sub = with_values("SELECT * { SELECT ?s { ?s ?p ?o } LIMIT 3 }", {"s": s1, "n": lit})
+    assert sub.startswith('SELECT * { VALUES (?s ?n) { (<http://x/s1> "3"^^<http://www.w3.org/2001/XMLSchema#integer>) }')
+    ox.Store().query(sub)
+    with pytest.raises(QueryError, match="no WHERE pattern"):
+        with_values("DESCRIBE <http://x/s1>", {"s": s1})
+    with pytest.raises(QueryError, match="blank node"):
+        with_values("SELECT * { ?s ?p ?o }", {"s": ox.BlankNode("b0")})
+
+
+def test_a_bound_variable_is_seen_by_filters_and_in_every_query_form(graph):
+    # bound as if pre-bound: a FILTER of the same group sees it, even where no pattern binds it
+    q = "SELECT ?d { ?d vr:dependsOn ?x . FILTER(?x = ?step) } ORDER BY ?d"
+    assert [r[0] for r in rows(graph, q, bindings={"step": step(6)})] == [step(7)]
+    assert run_query(graph, "ASK { ?step vr:label 'Reach' }", bindings={"step": step(0)}) == "true\n"
+    assert run_query(graph, "ASK { ?step vr:label 'Reach' }", bindings={"step": step(2)}) == "false\n"
+    nt = run_query(graph, "CONSTRUCT { ?step vr:label ?l } WHERE { ?step vr:label ?l }", bindings={"step": step(0)})
+    assert nt == f'<{step(0)}> <https://w3id.org/vrdemo/ontology#label> "Reach" .\n'
+    # numbers bind as typed literals, and several variables at once
+    q = "SELECT ?s { ?s vr:index ?i ; vr:channel ?c }"
+    assert rows(graph, q, bindings={"i": 3, "c": "right"}) == [[step(3)]]
+
+
+def test_a_syntax_error_is_placed_in_the_query_as_written_when_bound(graph):
+    q = "SELECT ?s\nWHERE { ?s vr:label ?o . FILTER( }"
+    with pytest.raises(QueryError, match=r"line 2, column (\d+)") as e:
+        run_query(graph, q, bindings={"s": step(0)})
+    with pytest.raises(QueryError) as e0:
+        run_query(graph, q)
+    assert str(e.value) == str(e0.value)
+
+
+@pytest.mark.parametrize("query, expected", [
+    # an unbound last column: lines carry no trailing spaces
+    ("SELECT ?a ?b { VALUES (?a ?b) { (1 UNDEF) (22 'x') } }",
+     "a   b\n--  -\n1\n22  x\n(2 rows)\n"),
+    ("SELECT ?a { VALUES ?a { UNDEF } }", "a\n-\n\n(1 row)\n"),
+    ("SELECT ?a ?b { FILTER(false) }", "a  b\n-  -\n(0 rows)\n"),
+    ("SELECT ?b ?a { VALUES (?a ?b) { (<https://w3id.org/vrdemo/data/x> ' y ') } }",
+     "b    a\n---  ------\n y   data:x\n(1 row)\n"),
+])
+def test_table_layout(query, expected):
+    import pyoxigraph as ox
+    assert run_query(ox.Store(), query) == expected
