@@ -48,11 +48,30 @@ def test_objects_in_order_taken(graph):
 
 
 def test_steps_before_pin_in_hole(ttl):
-    got = rows(ttl, shipped_query("steps_before_pin_in_hole"))
-    assert [r[0] for r in got] == [step(7)] * 7
-    assert [r[1] for r in got] == [step(i) for i in range(7)]
-    assert [r[2] for r in got] == ["Reach", "Reach", "Take", "Take", "PutSomethingSomewhere",
-                                   "PutSomethingSomewhere", "Approach"]
+    # the fixture's one pin-in-hole (step 7) comes right after the two-hand approach
+    assert rows(ttl, shipped_query("steps_before_pin_in_hole")) == [[step(7), step(6), "Approach", "both"]]
+    # everything it waits for is the path from it
+    got = rows(ttl, "SELECT ?step { ?pin vr:dependsOn+ ?step ; vr:index ?i } ORDER BY ?step",
+               bindings={"pin": step(7)})
+    assert sorted(r[0] for r in got) == sorted(step(i) for i in range(7))
+
+
+def test_steps_before_pin_in_hole_are_its_direct_dependencies():
+    # a simulated truss demonstration (several pins, noisy recognition): the
+    # answer is what networkx finds, pin by pin, step by step
+    from vrdemo.reasoner.model import load_model
+    from vrdemo.reasoner.pipeline import reason
+    from vrdemo.reasoner.rules import load_rules
+    from vrdemo.sim.examples import EXAMPLES_DIR
+    res = reason(EXAMPLES_DIR / "truss_p1.jsonl.gz", load_model(None, load_rules()))
+    G = build_task_graph(res.segments, res.snaps, res.header)
+    idx = nx.get_node_attributes(G, "index")
+    want = sorted((idx[p], idx[u]) for p, d in G.nodes(data=True) if d["activity"] == "PinInHole"
+                  for u in G.predecessors(p) if G.edges[u, p]["depends"])
+    got = rows(G, shipped_query("steps_before_pin_in_hole"))
+    assert len(want) >= 3
+    assert [(r[0], r[1]) for r in got] == [(step(p), step(u)) for p, u in want]
+    assert [r[2] for r in got] == [G.nodes[f"s{u}"]["activity"] for _, u in want]
 
 
 def test_connectors_joined(graph):
