@@ -25,9 +25,12 @@ ONE_HOUR = 324_000
 RESULTS: list[dict] = []   # one row per target: bench, what, measured, target, ok
 
 
-def target(bench: str, what: str, measured: str, goal: str, ok: bool | None, note: str = ""):
+def target(bench: str, what: str, measured: str, goal: str, ok: bool | None, note: str = "",
+           info: bool = False):
+    """One line of the summary; ``info`` lines are measured against a goal but are no target
+    (the summary says INFO, and they do not change the exit status)."""
     RESULTS.append({"bench": bench, "what": what, "measured": measured, "target": goal,
-                    "ok": None if ok is None else bool(ok), "note": note})
+                    "ok": None if ok is None or info else bool(ok), "note": note, "info": info})
 
 
 def table(title: str, header: list[str], rows: list[list], notes: list[str] = ()) -> None:

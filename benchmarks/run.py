@@ -61,7 +61,7 @@ def main(argv=None) -> int:
             C.target(name, "benchmark run", f"ERROR: {type(e).__name__}: {str(e)[:100]}", "", False)
         timings.append((name, time.perf_counter() - t0))
     rows = [[r["bench"], r["what"], r["measured"], r["target"],
-             "SKIP" if r["ok"] is None else ("PASS" if r["ok"] else "FAIL"), r["note"]] for r in C.RESULTS]
+             "INFO" if r.get("info") else "SKIP" if r["ok"] is None else ("PASS" if r["ok"] else "FAIL"), r["note"]] for r in C.RESULTS]
     total = time.perf_counter() - t_all
     C.table(f"summary ({'quick' if args.quick else 'full'} run, {total:,.0f} s: "
             + ", ".join(f"{n} {t:.0f} s" for n, t in timings) + ")",
