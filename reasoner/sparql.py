@@ -406,6 +406,8 @@ def run_query(source, query: str, fmt: str = "table", bindings: Mapping[str, obj
                 ox.Store().query(query, prefixes=defaults)
             except SyntaxError as e0:
                 e = e0
+            except Exception:       # noqa: BLE001 - it parsed: keep the first error
+                pass
         raise QueryError(_syntax_message(str(e))) from None
     except (OSError, RuntimeError, ValueError) as e:
         raise QueryError(f"query failed: {str(e).splitlines()[0]}") from None
@@ -453,8 +455,8 @@ def with_values(query: str, bindings: Mapping[str, object]) -> str:
     Raises
     ------
     QueryError
-        A blank node to bind (a query cannot name one), or a query with no
-        pattern to bind in (``DESCRIBE <iri>``).
+        A name that is not a variable's, a blank node to bind (a query cannot
+        name one), or a query with no pattern to bind in (``DESCRIBE <iri>``).
 
     Examples
     --------
@@ -462,6 +464,8 @@ def with_values(query: str, bindings: Mapping[str, object]) -> str:
     SELECT ?d WHERE { VALUES (?step) { (<http://x/s1>) } ?d vr:dependsOn+ ?step }
     """
     for name, term in bindings.items():
+        if not re.fullmatch(r"\w+", name):
+            raise QueryError(f"cannot bind {name!r}: not a variable name")
         if isinstance(term, ox.BlankNode):
             raise QueryError(f"cannot bind ?{name} to a blank node (a query cannot name one)")
     toks = [(m.lastgroup, m.group(), m.start()) for m in _TOKEN.finditer(query)

@@ -225,6 +225,8 @@ def test_bindings_open_the_pattern_with_values():
         with_values("DESCRIBE <http://x/s1>", {"s": s1})
     with pytest.raises(QueryError, match="blank node"):
         with_values("SELECT * { ?s ?p ?o }", {"s": ox.BlankNode("b0")})
+    with pytest.raises(QueryError, match="'a-b': not a variable name"):
+        with_values("SELECT * { ?s ?p ?o }", {"a-b": s1})
 
 
 def test_a_bound_variable_is_seen_by_filters_and_in_every_query_form(graph):
