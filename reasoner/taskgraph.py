@@ -30,12 +30,14 @@ from typing import Sequence
 import networkx as nx
 from rdflib import RDFS
 
+from .atomic import atomic_path
 from .facts import _PREFIXES, _Syntax, _subject, activity_iri, resource_iri
 from .namespace import DATA, VR
 from .records import Header, Segment
 
 __all__ = ["IDLE_ACTIVITIES", "build_task_graph", "merge_task_graphs", "task_graph_to_rdf",
-           "task_graph_to_dot", "write_task_graph", "task_graph_rdf_text", "transitive_reduction", "TaskGraphError"]
+           "task_graph_to_dot", "write_task_graph", "task_graph_rdf_text", "transitive_reduction", "TaskGraphError",
+           "FORMATS"]
 
 #: Activities that are not steps.
 IDLE_ACTIVITIES = frozenset({"Idle", "TwoHandIdle"})
@@ -506,9 +508,7 @@ def _graphml_ready(G: nx.DiGraph) -> nx.DiGraph:
 
 
 def _draw_png(G: nx.DiGraph, path: str) -> None:
-    import matplotlib
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
+    from .plots import _new_figure, save_figure
 
     hands = list(G.graph.get("hands", [])) or sorted({d.get("channel") for _, d in G.nodes(data=True)})
     lanes = {}
@@ -524,7 +524,8 @@ def _draw_png(G: nx.DiGraph, path: str) -> None:
         pos[n] = (d.get("index", 0) * 3.0, lanes.get(ch, -len(order)) * 1.6)
     width = min(250.0, max(8.0, 2.0 * len(nodes)))
     height = max(3.0, 1.3 * len(order))
-    fig, ax = plt.subplots(figsize=(width, height))
+    fig = _new_figure(width, height)
+    ax = fig.subplots()
     dep = [(u, v) for u, v, e in G.edges(data=True) if e.get("depends")]
     nxt = [(u, v) for u, v, e in G.edges(data=True) if not e.get("depends")]
     nx.draw_networkx_edges(G, pos, edgelist=nxt, ax=ax, style="dashed", edge_color="0.6",
@@ -554,8 +555,11 @@ def _draw_png(G: nx.DiGraph, path: str) -> None:
                  fontsize=10)
     ax.axis("off")
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    save_figure(fig, path)
+
+
+#: Task graph formats by extension.
+FORMATS = (".ttl", ".nt", ".graphml", ".dot", ".png")
 
 
 def write_task_graph(G: nx.DiGraph, path) -> None:
@@ -563,22 +567,28 @@ def write_task_graph(G: nx.DiGraph, path) -> None:
 
     ``.ttl`` (Turtle via :func:`task_graph_to_rdf`), ``.nt``, ``.graphml``
     (lists as JSON strings), ``.dot`` (:func:`task_graph_to_dot`) or
-    ``.png`` (steps left to right by time, one lane per hand).
+    ``.png`` (steps left to right by time, one lane per hand). The file
+    appears whole or not at all (written under a temporary name, renamed).
+
+    Raises
+    ------
+    TaskGraphError
+        An extension of none of :data:`FORMATS` (nothing is written).
     """
     path = os.fspath(path)
     ext = os.path.splitext(path)[1].lower()
-    if ext == ".ttl":
-        with open(path, "w", encoding="utf-8") as f:
-            f.write(task_graph_rdf_text(G, fmt="ttl"))
-    elif ext == ".nt":
-        with open(path, "w", encoding="utf-8") as f:
-            f.write(task_graph_rdf_text(G, fmt="nt"))
-    elif ext == ".graphml":
-        nx.write_graphml(_graphml_ready(G), path)
-    elif ext == ".dot":
-        with open(path, "w", encoding="utf-8") as f:
-            f.write(task_graph_to_dot(G))
-    elif ext == ".png":
-        _draw_png(G, path)
-    else:
-        raise TaskGraphError(f"{path}: unknown task graph format {ext!r} (use .ttl, .nt, .graphml, .dot or .png)")
+    if ext not in FORMATS:
+        raise TaskGraphError(f"{path}: unknown task graph format {ext!r} (use {', '.join(FORMATS[:-1])} "
+                             f"or {FORMATS[-1]})")
+    if ext == ".png":
+        _draw_png(G, path)              # save_figure writes through a temporary file
+        return
+    with atomic_path(path) as tmp:
+        if ext in (".ttl", ".nt"):
+            with open(tmp, "w", encoding="utf-8") as f:
+                f.write(task_graph_rdf_text(G, fmt=ext[1:]))
+        elif ext == ".graphml":
+            nx.write_graphml(_graphml_ready(G), tmp)
+        else:
+            with open(tmp, "w", encoding="utf-8") as f:
+                f.write(task_graph_to_dot(G))

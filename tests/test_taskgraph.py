@@ -148,3 +148,25 @@ def test_write_formats(demo, tmp_path):
     assert (tmp_path / "g.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     with pytest.raises(TaskGraphError, match="unknown"):
         write_task_graph(demo, tmp_path / "g.xyz")
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(f"g.{e}" for e in ("ttl", "nt", "graphml", "dot", "png"))
+
+
+def test_a_failed_write_leaves_the_old_file_and_no_temporary(demo, tmp_path, monkeypatch):
+    from vrdemo.reasoner import taskgraph
+    from vrdemo.cli import TASKGRAPH_FORMATS
+    assert TASKGRAPH_FORMATS == taskgraph.FORMATS
+    for ext in ("ttl", "graphml", "png"):
+        p = tmp_path / f"g.{ext}"
+        p.write_text("old")
+
+        def boom(*a, **k):
+            raise RuntimeError("disk full")
+        with monkeypatch.context() as m:
+            m.setattr(taskgraph, "task_graph_rdf_text", boom)
+            m.setattr(taskgraph.nx, "write_graphml", boom)
+            m.setattr(taskgraph, "_graphml_ready", boom)
+            m.setattr("vrdemo.reasoner.plots.save_figure", boom)
+            with pytest.raises(RuntimeError, match="disk full"):
+                write_task_graph(demo, p)
+        assert p.read_text() == "old"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["g.graphml", "g.png", "g.ttl"]

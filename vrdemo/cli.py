@@ -19,6 +19,8 @@ from pathlib import Path
 __all__ = ["main", "build_parser"]
 
 EXIT_OK, EXIT_DIFFER, EXIT_BAD_INPUT = 0, 1, 2
+#: What --taskgraph and taskgraph -o write (reasoner.taskgraph.FORMATS, not imported at start-up).
+TASKGRAPH_FORMATS = (".ttl", ".nt", ".graphml", ".dot", ".png")
 
 
 class UsageError(ValueError):
@@ -176,7 +178,7 @@ def cmd_reason(args) -> int:
     _check_output(args.frames, [".csv"], "--frames")
     _check_output(args.segments, [".json"], "--segments")
     _check_output(args.facts, [".ttl", ".nt"], "--facts")
-    _check_output(args.taskgraph, [".ttl", ".nt", ".graphml", ".dot", ".png"], "--taskgraph")
+    _check_output(args.taskgraph, TASKGRAPH_FORMATS, "--taskgraph")
     _check_output(args.png, [".png"], "--png")
     model = _model(args)
     from vrdemo.reasoner.atomic import atomic_path
@@ -203,13 +205,6 @@ def cmd_reason(args) -> int:
         if args.png:
             _timeline_png(res, tmp["png"])
     return EXIT_OK
-
-
-def _atomic_via(path, write):
-    """Run ``write(tmp)`` and rename ``tmp`` to ``path`` (no partial output on failure)."""
-    from vrdemo.reasoner.atomic import atomic_path
-    with atomic_path(path) as tmp:
-        write(tmp)
 
 
 def _timeline_png(res, path, with_truth=True):
@@ -448,7 +443,7 @@ def cmd_query(args) -> int:
 def cmd_taskgraph(args) -> int:
     """One task graph from several demonstrations of the same task."""
     from vrdemo.reasoner.taskgraph import build_task_graph, merge_task_graphs, write_task_graph
-    _check_output(args.output, [".ttl", ".nt", ".graphml", ".dot", ".png"], "-o")
+    _check_output(args.output, TASKGRAPH_FORMATS, "-o")
     model = _model(args)
     graphs = []
     for path in _expand_recordings(args.recordings):
@@ -458,7 +453,7 @@ def cmd_taskgraph(args) -> int:
         graphs.append(build_task_graph(res.segments, res.snaps, res.header,
                                        rec_id=Path(str(path)).name.split(".")[0]))
     G = graphs[0] if len(graphs) == 1 else merge_task_graphs(graphs)
-    _atomic_via(args.output, lambda p: write_task_graph(G, p))
+    write_task_graph(G, args.output)
     print(f"{G.number_of_nodes()} steps, {G.number_of_edges()} order/dependency edges "
           f"from {len(graphs)} demonstration(s) -> {args.output}")
     return EXIT_OK
@@ -497,8 +492,8 @@ def cmd_demo(args) -> int:
     try:
         from vrdemo.reasoner.taskgraph import build_task_graph, write_task_graph
         G = build_task_graph(res.segments, res.snaps, res.header, rec_id=path.name.split(".")[0])
-        _atomic_via(out / "taskgraph.ttl", lambda p: write_task_graph(G, p))
-        _atomic_via(out / "taskgraph.png", lambda p: write_task_graph(G, p))
+        write_task_graph(G, out / "taskgraph.ttl")
+        write_task_graph(G, out / "taskgraph.png")
         written += ["taskgraph.ttl", "taskgraph.png"]
     except ImportError:
         pass
@@ -542,7 +537,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--frames", metavar="CSV", help="write one row per frame (t,left,right,both,...)")
     p.add_argument("--segments", metavar="JSON", help="write the segments")
     p.add_argument("--facts", metavar="TTL|NT", help="write per-frame attributes and segments as RDF")
-    p.add_argument("--taskgraph", metavar="PATH", help="write the task graph (.ttl .graphml .dot .png)")
+    p.add_argument("--taskgraph", metavar="PATH", help="write the task graph (.ttl .nt .graphml .dot .png)")
     p.add_argument("--png", metavar="PNG", help="write a timeline picture")
     _add_common(p)
     p.set_defaults(func=cmd_reason)
