@@ -21,7 +21,16 @@ from .recording import open_recording
 from .records import Header, ReadReport, Segment
 from .segments import build_segments
 
-__all__ = ["ReasonResult", "reason", "FRAME_COLUMNS"]
+__all__ = ["ReasonResult", "reason", "FRAME_COLUMNS", "recording_id"]
+
+
+def recording_id(path) -> str:
+    """A recording's name in the facts and task graph IRIs: its file name up to the first dot.
+
+    >>> recording_id("/data/truss_p1.jsonl.gz")
+    'truss_p1'
+    """
+    return Path(str(path)).name.split(".")[0]
 
 
 @dataclass
@@ -206,7 +215,7 @@ def reason(path, model: ActivityModel, *, allow_truncated: bool = False,
                 yield from result.segments
 
             write_facts(facts, header, attrs_iter(), labels_iter(), segments_iter(),
-                        rec_id or Path(str(path)).name.split(".")[0])
+                        rec_id or recording_id(path))
         else:
             for _ in labelled():
                 pass

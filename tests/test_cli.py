@@ -150,6 +150,11 @@ def test_demo_writes_everything(tmp_path, capsys):
     assert {"labels.csv", "segments.json", "facts.nt", "timeline.png", "confusion.png",
             "taskgraph.ttl", "taskgraph.png"} <= names
     assert "average correct rate" in out
+    # the same segments document as reason --segments writes
+    demo = json.loads((tmp_path / "d" / "segments.json").read_text())
+    code, _, _ = run(capsys, "reason", demo["recording"], "--segments", str(tmp_path / "r.json"))
+    assert code == 0 and json.loads((tmp_path / "r.json").read_text()) == demo
+    assert demo["frames"] > 0 and demo["skipped"] == [] and demo["truncated"] is False
 
 
 @pytest.mark.java

@@ -150,6 +150,15 @@ def timeline_table(res) -> str:
     return "\n".join(out)
 
 
+def _segments_document(res, path) -> dict:
+    """What ``--segments`` and ``demo`` write: the segments, snaps, and what was read or skipped."""
+    from vrdemo.reasoner.segments import segments_to_dicts
+    return {"recording": str(path), "frames": res.frames,
+            "skipped": [{"line": s.line, "reason": s.reason} for s in res.report.skipped],
+            "truncated": res.report.truncated,
+            "segments": segments_to_dicts(res.segments), "snaps": res.snaps}
+
+
 def _write_json_atomic(path, obj):
     from vrdemo.reasoner.atomic import atomic_write
     with atomic_write(path) as f:
@@ -191,16 +200,11 @@ def cmd_reason(args) -> int:
             print(line, file=sys.stderr)
         print(timeline_table(res))
         if args.segments:
-            from vrdemo.reasoner.segments import segments_to_dicts
-            with open(tmp["segments"], "w", encoding="utf-8") as f:
-                json.dump({"recording": str(path), "frames": res.frames,
-                           "skipped": [{"line": s.line, "reason": s.reason} for s in res.report.skipped],
-                           "truncated": res.report.truncated,
-                           "segments": segments_to_dicts(res.segments), "snaps": res.snaps}, f, indent=1)
+            _write_json_atomic(tmp["segments"], _segments_document(res, path))
         if args.taskgraph:
+            from vrdemo.reasoner.pipeline import recording_id
             from vrdemo.reasoner.taskgraph import build_task_graph, write_task_graph
-            G = build_task_graph(res.segments, res.snaps, res.header,
-                                 rec_id=Path(str(path)).name.split(".")[0])
+            G = build_task_graph(res.segments, res.snaps, res.header, rec_id=recording_id(path))
             write_task_graph(G, tmp["taskgraph"])
         if args.png:
             _timeline_png(res, tmp["png"])
@@ -425,11 +429,12 @@ def cmd_query(args) -> int:
         raise UsageError("give a query, a shipped query's name, or --query-file")
     source = args.source
     if source.endswith((".jsonl", ".jsonl.gz")):
+        from vrdemo.reasoner.pipeline import recording_id
         from vrdemo.reasoner.taskgraph import build_task_graph
         model = _model(args)
         res = _reason_one(args, model, source)
         source = build_task_graph(res.segments, res.snaps, res.header,
-                                  rec_id=Path(source).name.split(".")[0])
+                                  rec_id=recording_id(source))
     bindings = None
     if args.bind:
         bad = [b for b in args.bind if "=" not in b]
@@ -442,6 +447,7 @@ def cmd_query(args) -> int:
 
 def cmd_taskgraph(args) -> int:
     """One task graph from several demonstrations of the same task."""
+    from vrdemo.reasoner.pipeline import recording_id
     from vrdemo.reasoner.taskgraph import build_task_graph, merge_task_graphs, write_task_graph
     _check_output(args.output, TASKGRAPH_FORMATS, "-o")
     model = _model(args)
@@ -451,7 +457,7 @@ def cmd_taskgraph(args) -> int:
         for line in _report_lines(res):
             print(line, file=sys.stderr)
         graphs.append(build_task_graph(res.segments, res.snaps, res.header,
-                                       rec_id=Path(str(path)).name.split(".")[0]))
+                                       rec_id=recording_id(path)))
     G = graphs[0] if len(graphs) == 1 else merge_task_graphs(graphs)
     write_task_graph(G, args.output)
     print(f"{G.number_of_nodes()} steps, {G.number_of_edges()} order/dependency edges "
@@ -472,10 +478,7 @@ def cmd_demo(args) -> int:
     for line in _report_lines(res):
         print(line, file=sys.stderr)
     print(timeline_table(res))
-    from vrdemo.reasoner.segments import segments_to_dicts
-    _write_json_atomic(out / "segments.json", {"recording": str(path),
-                                               "segments": segments_to_dicts(res.segments),
-                                               "snaps": res.snaps})
+    _write_json_atomic(out / "segments.json", _segments_document(res, path))
     written = ["labels.csv", "facts.nt", "segments.json"]
     if res.truth is not None:
         from vrdemo.reasoner.evaluate import evaluate_channels
@@ -490,8 +493,9 @@ def cmd_demo(args) -> int:
     _timeline_png(res, out / "timeline.png")
     written.append("timeline.png")
     try:
+        from vrdemo.reasoner.pipeline import recording_id
         from vrdemo.reasoner.taskgraph import build_task_graph, write_task_graph
-        G = build_task_graph(res.segments, res.snaps, res.header, rec_id=path.name.split(".")[0])
+        G = build_task_graph(res.segments, res.snaps, res.header, rec_id=recording_id(path))
         write_task_graph(G, out / "taskgraph.ttl")
         write_task_graph(G, out / "taskgraph.png")
         written += ["taskgraph.ttl", "taskgraph.png"]
