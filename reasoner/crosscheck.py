@@ -232,7 +232,7 @@ def run_crosscheck(model_trees: dict, rules: Rules, tolerate: int = 0) -> CrossC
         labels, taken = [], []
         for combo in spaces[s]:
             lab = predict([combo[f] for f in FEATURES[s]])
-            labels.append(None if lab == NO_ACTIVITY else _canonical(rules, lab))
+            labels.append(None if lab == NO_ACTIVITY else rules.name_of(str(lab)))
             taken.append(_path_for(paths, combo))
         tree_labels[s], tree_paths[s] = labels, taken
         swrl_rules[s] = tree_to_swrl(tree, s, rules)
@@ -306,13 +306,6 @@ def _or_none(t: tuple) -> str:
 
 def _names(classes: tuple, names: dict) -> tuple:
     return tuple(sorted(names.get(c, c) for c in classes))
-
-
-def _canonical(rules: Rules, label) -> str:
-    try:
-        return rules.canonical(str(label))
-    except KeyError:
-        return str(label)
 
 
 def _path_for(paths, combo: dict) -> tuple:

@@ -108,6 +108,18 @@ class Rules:
                 return a.name
         raise KeyError(name)
 
+    def name_of(self, label):
+        """The activity name for ``label`` or one of its aliases; any other label (or ``None``) as it is.
+
+        >>> r = load_rules()
+        >>> r.name_of("Grasp"), r.name_of("Juggling"), r.name_of(None)
+        ('Take', 'Juggling', None)
+        """
+        try:
+            return self.canonical(label)
+        except KeyError:
+            return label
+
     def aliases(self) -> dict[str, str]:
         return {al: a.name for a in self.activities for al in a.aliases}
 

@@ -254,7 +254,7 @@ def cmd_evaluate(args) -> int:
             print(line, file=sys.stderr)
         channels = list(res.header.hands) + (["both"] if len(res.header.hands) == 2 else [])
         for ch in set(truth) | set(channels):      # a channel a recording lacks: no activity
-            tr = [_canon(rules, x) for x in res.truth[ch]] if ch in channels else [None] * res.frames
+            tr = [rules.name_of(x) for x in res.truth[ch]] if ch in channels else [None] * res.frames
             truth.setdefault(ch, [None] * n).extend(tr)
             pred.setdefault(ch, [None] * n).extend(res.labels(ch) if ch in channels
                                                    else [None] * res.frames)
@@ -276,15 +276,6 @@ def cmd_evaluate(args) -> int:
         _timeline_png(last, f"{stem}_timeline.png")
         print(f"wrote {stem}_confusion.png and {stem}_timeline.png", file=sys.stderr)
     return EXIT_OK
-
-
-def _canon(rules, name):
-    if name is None:
-        return None
-    try:
-        return rules.canonical(name)
-    except KeyError:
-        return name
 
 
 # ---------------------------------------------------------------------------
@@ -316,7 +307,7 @@ def cmd_train(args) -> int:
         for a in compute_attributes(rec.header, chunks(), rules.thresholds):
             tr = q.popleft()
             n_truth += sum(1 for x in tr if x)
-            samples.add_frames(a, tr, rec.header.hands, lambda n: _canon(rules, n),
+            samples.add_frames(a, tr, rec.header.hands, rules.name_of,
                                no_activity=args.learn_no_activity)
         if n_truth == 0:
             raise UsageError(f"{path}: has no `truth` labels to learn from")
@@ -357,7 +348,7 @@ def _train_table(args, rules, tables, recs):
                 if v not in rules.attribute(name).values:
                     raise UsageError(f"{tables[0]}: row {k + 1}: {name} = {v!r} is not one of "
                                      f"{', '.join(rules.attribute(name).values)}")
-            ss.counts[scope][(_values_to_code(scope, vals), _canon(rules, lab))] += 1
+            ss.counts[scope][(_values_to_code(scope, vals), rules.name_of(lab))] += 1
         model = train_model(rules, ss, algorithm=args.algorithm, info={"tables": tables})
         save_model(model, args.output)
         print(model.to_text())
@@ -482,7 +473,7 @@ def cmd_demo(args) -> int:
     written = ["labels.csv", "facts.nt", "segments.json"]
     if res.truth is not None:
         from vrdemo.reasoner.evaluate import evaluate_channels
-        truth = {ch: [_canon(model.rules, x) for x in res.truth[ch]] for ch in res.truth}
+        truth = {ch: [model.rules.name_of(x) for x in res.truth[ch]] for ch in res.truth}
         report = evaluate_channels(truth, {ch: res.labels(ch) for ch in truth},
                                    aliases=model.rules.aliases())
         print()
