@@ -53,10 +53,9 @@ def _rules(args):
     return load_rules(args.rules or ())
 
 
-def _model(args, rules=None):
+def _model(args):
     from vrdemo.reasoner.model import load_model
-    rules = rules or _rules(args)
-    return load_model(getattr(args, "model", None), rules)
+    return load_model(getattr(args, "model", None), _rules(args))
 
 
 def example_path(name: str = "truss_p1") -> Path:
@@ -211,11 +210,11 @@ def cmd_reason(args) -> int:
     return EXIT_OK
 
 
-def _timeline_png(res, path, with_truth=True):
+def _timeline_png(res, path):
     from vrdemo.reasoner.plots import plot_timeline
     rows = []
     for ch in list(res.header.hands) + ["both"]:
-        if with_truth and res.truth is not None:
+        if res.truth is not None:
             rows.append((f"{ch} truth", res.truth[ch]))
         rows.append((f"{ch} predicted" if res.truth is not None else ch, res.labels(ch)))
     plot_timeline(res.t, rows, path, title=Path(res.source).name)
