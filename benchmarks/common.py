@@ -117,7 +117,7 @@ def run_measured(cmd: list[str], timeout: float | None = None) -> dict:
 # ---------------------------------------------------------------------------- model
 
 def get_model():
-    from vrdemo.reasoner.model import ModelError, default_model_path, load_model, train_model
+    from vrdemo.reasoner.model import ModelError, load_model, train_model
     from vrdemo.reasoner.rules import load_rules
     rules = load_rules()
     try:
@@ -343,12 +343,12 @@ def write_session(path: Path, frames: int, seed: int = 0, dense: bool = False) -
     in the frames where it moves, and in the first) or dense (every object in every frame)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(path.suffix + ".part")
     s = Session(seed)
     ids = [o["id"] for o in object_defs()]
     hand_names = HANDS
     frag = [None] * s.O
-    with open(tmp, "w", encoding="utf-8", buffering=1 << 22) as f:
+    from vrdemo.reasoner.atomic import atomic_write
+    with atomic_write(path, buffering=1 << 22) as f:     # a session cut short is not cached
         f.write(json.dumps(header_dict(f"vrdemo benchmarks synthetic session, seed {seed}"),
                            separators=(",", ":")) + "\n")
         for i, (t, hp, hq, grip, held, moved, op, oq, lab) in enumerate(s.frames(frames)):
@@ -367,7 +367,6 @@ def write_session(path: Path, frames: int, seed: int = 0, dense: bool = False) -
             f.write(f'{{"t":{t:.5f},"hands":{{{hands}}},"objects":{{{",".join(frag[k] for k in objs)}}},'
                     f'"held":{{{heldj}}},"contacts":[],"connectable":[],'
                     f'"truth":{{"left":"{lab[0]}","right":"{lab[1]}","both":null}}}}\n')
-    os.replace(tmp, path)
     return path
 
 
