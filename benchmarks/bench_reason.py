@@ -15,7 +15,6 @@ scaled x10 to one hour (marked "scaled").
 """
 from __future__ import annotations
 
-import os
 import statistics
 import sys
 import tempfile

@@ -14,7 +14,6 @@ the table, or not finite. 100 demonstrations (--quick: 5).
 """
 from __future__ import annotations
 
-import math
 import os
 import statistics
 import tempfile

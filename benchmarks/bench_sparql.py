@@ -19,7 +19,6 @@ from __future__ import annotations
 import multiprocessing as mp
 import statistics
 import time
-import traceback
 
 import common as C
 

@@ -176,7 +176,6 @@ def test_taskgraph_merges_demonstrations(tmp_path, capsys):
 
 
 def test_atomic_outputs_follow_the_umask_and_vanish_on_failure(tmp_path):
-    import os
     import stat
     from vrdemo.reasoner.atomic import atomic_path, atomic_write
     p = tmp_path / "a.txt"

@@ -13,7 +13,7 @@ from rdflib.compare import isomorphic
 from rdflib.namespace import OWL, RDF, RDFS
 
 from vrdemo.reasoner import ontology_gen as gen
-from vrdemo.reasoner.namespace import (ACTIVITIES_IRI, BASE, ONTOLOGY_IRI, SOMA,
+from vrdemo.reasoner.namespace import (BASE, ONTOLOGY_IRI, SOMA,
                                        VERSION_IRI, VR)
 from vrdemo.reasoner import owl
 from vrdemo.reasoner.rules import load_rules

@@ -4,7 +4,6 @@ import os
 import numpy as np
 import pytest
 
-from vrdemo.reasoner import plots
 from vrdemo.reasoner.evaluate import ACTIVITY_ORDER, confusion
 from vrdemo.reasoner.plots import activity_colors, plot_confusion, plot_timeline
 

@@ -233,7 +233,7 @@ def test_a_bad_line_inside_a_block_is_found(tmp_path):
     err(tmp_path, fr, 101, "held.left")
     fr = _mixed_frames(200)
     fr[60]["hands"]["left"]["grip"] = 0.5
-    e = err(tmp_path, fr, 62, "hands.left.grip")
+    err(tmp_path, fr, 62, "hands.left.grip")
     p = write(tmp_path, fr)
     _, c, rep = read_recording(p, skip_bad_frames=True)
     assert len(c) == 199 and [s.line for s in rep.skipped] == [62]

@@ -2,7 +2,6 @@
 import csv
 import io
 import json
-import time
 
 import networkx as nx
 import pytest

@@ -1,7 +1,6 @@
 """Demonstrators, the kinematic world and the recorder (no PyBullet)."""
 import gzip
 import json
-import sys
 
 import numpy as np
 import pytest

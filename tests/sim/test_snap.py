@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from vrdemo.sim.poses import axis_angle, compose, frame_quat, quat_multiply
+from vrdemo.sim.poses import axis_angle, compose, quat_multiply
 from vrdemo.sim.scene import ConnectorSpec
 from vrdemo.sim.snap import HeldState, connectable_pairs, mated_pose, plan_snaps
 from vrdemo.sim.thresholds import load_thresholds
