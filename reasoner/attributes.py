@@ -378,16 +378,6 @@ def compute_attributes(header: Header, chunks, thresholds: dict,
         yield _batch_chunk(engine, tl, pending.popleft(), half_w)
 
 
-def _hysteresis(on, off, prev: bool):
-    """Vectorised two-threshold switch: True after an ``on``, False after an ``off``."""
-    n = len(on)
-    idx = np.arange(n)
-    init_on, init_off = (-1, -2) if prev else (-2, -1)
-    last_on = np.maximum(np.maximum.accumulate(np.where(on, idx, -3)), init_on)
-    last_off = np.maximum(np.maximum.accumulate(np.where(off, idx, -3)), init_off)
-    return last_on > last_off
-
-
 def _batch_chunk(engine: AttributeEngine, tl: _HandTimeline, c: Chunk, half_w: float):
     n, H, th = len(c), engine.H, engine.th
     t = c.t
@@ -417,10 +407,9 @@ def _batch_chunk(engine: AttributeEngine, tl: _HandTimeline, c: Chunk, half_w: f
     kernels.held_run(c.grip.astype(np.int64), held_in, given, dist, engine.derived_held,
                      engine.prev_grip, th["grasp_radius"], held)
     out.in_hand[:] = held
-    for h in range(H):
-        on = (speed[:, h] > th["speed_on"]) | (angular[:, h] > th["angular_on"])
-        off = (speed[:, h] <= th["speed_off"]) & (angular[:, h] <= th["angular_off"])
-        out.moving[:, h] = _hysteresis(on, off, engine.moving[h])
+    moving = np.array(engine.moving, np.bool_)
+    kernels.moving_run(speed, angular, moving, th["speed_on"], th["speed_off"], th["angular_on"],
+                       th["angular_off"], out.moving)
     acted = np.array(engine.acted, np.int64)
     acted_out = np.empty((n, H), np.int64)
     kernels.acted_on_run(dist, approach, held, acted, th["acted_on_radius"],

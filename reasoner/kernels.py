@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["object_axes", "object_axes_rows", "hand_object", "window_speeds", "pair_geometry",
-           "prefix_push", "held_step", "held_run", "frame_state", "acted_on_step", "acted_on_run", "boxes_overlap", "assemblies_touch",
+           "prefix_push", "held_step", "held_run", "frame_state", "moving_step", "moving_run", "acted_on_step", "acted_on_run", "boxes_overlap", "assemblies_touch",
            "ring_push", "stream_frame", "place_objects", "forward_fill", "warm_up"]
 
 
@@ -316,12 +316,29 @@ def frame_state(grip, held_in, given, DA, SA, derived, prev_grip, held, acted, m
     """
     held_step(grip, held_in, given, DA[0, 0], derived, prev_grip, th[8], held)
     acted_on_step(DA[0, 0], DA[1, 0], held, acted, th[4], th[5], th[6], th[7])
+    moving_step(SA[0, 0], SA[1, 0], moving, th[0], th[1], th[2], th[3])
+
+
+@njit(cache=True, error_model="numpy")
+def moving_step(speed, angular, moving, speed_on, speed_off, angular_on, angular_off):
+    """Moving with hysteresis, one frame: speed, angular (H,); ``moving`` (H,) updated in place.
+
+    A still hand starts moving when its speed or angular speed passes the
+    ``on`` threshold; a moving hand stops when both are at or below ``off``.
+    """
     for h in range(moving.shape[0]):
-        sp, an = SA[0, 0, h], SA[1, 0, h]
         if moving[h]:
-            moving[h] = sp > th[1] or an > th[3]
+            moving[h] = speed[h] > speed_off or angular[h] > angular_off
         else:
-            moving[h] = sp > th[0] or an > th[2]
+            moving[h] = speed[h] > speed_on or angular[h] > angular_on
+
+
+@njit(cache=True, error_model="numpy")
+def moving_run(speed, angular, moving, speed_on, speed_off, angular_on, angular_off, out):
+    """``moving_step`` frame after frame (the batch form): speed, angular, out (n, H)."""
+    for k in range(speed.shape[0]):
+        moving_step(speed[k], angular[k], moving, speed_on, speed_off, angular_on, angular_off)
+        out[k] = moving
 
 
 @njit(cache=True, error_model="numpy")
@@ -467,6 +484,8 @@ def warm_up():
     mi = np.full(H, -1, np.int64)
     held_run(np.zeros((1, H), np.int64), mi[None].copy(), np.zeros(1, np.bool_), np.zeros((1, H, O)),
              mi.copy(), np.zeros(H, np.int64), 0.1, np.empty((1, H), np.int64))
+    moving_run(np.zeros((1, H)), np.zeros((1, H)), np.zeros(H, np.bool_), 1.0, 1.0, 1.0, 1.0,
+               np.empty((1, H), np.bool_))
     for given in (False, True):
         frame_state(np.zeros(H, np.int64), mi.copy(), given, np.zeros((2, 1, H, O)), np.zeros((2, 1, H)),
                     mi.copy(), np.zeros(H, np.int64), mi.copy(), mi.copy(), np.zeros(H, np.bool_),
