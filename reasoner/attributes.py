@@ -297,11 +297,10 @@ def _fill_pairs(engine, out, rows, keys, obj_pos, axes, contacts, connectable):
 class _HandTimeline:
     """Prefix sums of recent hand poses, for centred speed windows across chunks.
 
-    Sums run from the first frame of the recording, added one frame after
-    the other (``np.add.accumulate`` is sequential), so the streaming form
-    can keep the same sums with plain float additions and get the same bits.
-    Quaternions are sign-aligned with the previous frame first (q and -q
-    are one rotation).
+    Sums run from the first frame of the recording, one frame after the
+    other, in ``kernels.prefix_push``: the streaming form adds its frames with
+    the same kernel, so both get the same bits. Quaternions are sign-aligned
+    with the previous frame first (q and -q are one rotation).
     """
 
     def __init__(self, H):
@@ -309,40 +308,27 @@ class _HandTimeline:
         self.T = (np.zeros(0), np.zeros(0))
         self.P = (np.zeros((0, H, 3)), np.zeros((0, H, 3)))
         self.Q = (np.zeros((0, H, 4)), np.zeros((0, H, 4)))
-        self.carry_t = 0.0
+        # carried from one chunk to the next (updated in place by the kernel)
+        self.carry_t = np.zeros(1)
         self.carry_p = np.zeros((H, 3))
         self.carry_q = np.zeros((H, 4))
-        self.last_raw = None            # (H, 4) quaternion of the last frame, as recorded
+        self.last_raw = np.zeros((H, 4))      # quaternion of the last frame, as recorded
         self.sign = np.ones(H)
-
-    @staticmethod
-    def _prefix(carry, x):
-        post = np.add.accumulate(np.concatenate([carry[None], x]), axis=0)[1:]
-        pre = np.concatenate([carry[None], post[:-1]])
-        return pre, post
+        self.has_last = False
 
     def extend(self, t, p, q):
-        if self.last_raw is None:
-            prev, cur = q[:-1], q[1:]
-        else:
-            prev, cur = np.concatenate([self.last_raw[None], q[:-1]]), q
-        dot = (prev[..., 0] * cur[..., 0] + prev[..., 1] * cur[..., 1] + prev[..., 2] * cur[..., 2]
-               + prev[..., 3] * cur[..., 3])
-        flip = np.where(dot < 0.0, -1.0, 1.0)
-        if self.last_raw is None:
-            flip = np.concatenate([np.ones((1, q.shape[1])), flip])
-        sign = self.sign * np.multiply.accumulate(flip, axis=0)
-        qa = q * sign[..., None]
-        self.sign = sign[-1].copy()
-        self.last_raw = q[-1].copy()
-        T = self._prefix(np.array(self.carry_t), t)
-        P = self._prefix(self.carry_p, p)
-        Q = self._prefix(self.carry_q, qa)
-        self.carry_t, self.carry_p, self.carry_q = T[1][-1], P[1][-1], Q[1][-1]
-        self.t = np.concatenate([self.t, t])
-        self.T = tuple(np.concatenate([a, b]) for a, b in zip(self.T, T))
-        self.P = tuple(np.concatenate([a, b]) for a, b in zip(self.P, P))
-        self.Q = tuple(np.concatenate([a, b]) for a, b in zip(self.Q, Q))
+        n, H = len(t), p.shape[1]
+        times, T0, T1 = np.empty(n), np.empty(n), np.empty(n)
+        P0, P1 = np.empty((n, H, 3)), np.empty((n, H, 3))
+        Q0, Q1 = np.empty((n, H, 4)), np.empty((n, H, 4))
+        kernels.prefix_run(np.ascontiguousarray(t, np.float64), np.ascontiguousarray(p, np.float64),
+                           np.ascontiguousarray(q, np.float64), times, T0, T1, P0, P1, Q0, Q1,
+                           self.carry_t, self.carry_p, self.carry_q, self.last_raw, self.sign, self.has_last)
+        self.has_last = True
+        self.t = np.concatenate([self.t, times])
+        self.T = (np.concatenate([self.T[0], T0]), np.concatenate([self.T[1], T1]))
+        self.P = (np.concatenate([self.P[0], P0]), np.concatenate([self.P[1], P1]))
+        self.Q = (np.concatenate([self.Q[0], Q0]), np.concatenate([self.Q[1], Q1]))
 
     def trim_before(self, t_min):
         cut = int(np.searchsorted(self.t, t_min, "left"))

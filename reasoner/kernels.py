@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["object_axes", "object_axes_rows", "hand_object", "window_speeds", "pair_geometry",
-           "prefix_push", "held_step", "held_run", "frame_state", "moving_step", "moving_run", "acted_on_step", "acted_on_run", "boxes_overlap", "assemblies_touch",
+           "prefix_push", "prefix_run", "held_step", "held_run", "frame_state", "moving_step", "moving_run", "acted_on_step", "acted_on_run", "boxes_overlap", "assemblies_touch",
            "ring_push", "stream_frame", "place_objects", "forward_fill", "warm_up"]
 
 
@@ -486,6 +486,9 @@ def warm_up():
              mi.copy(), np.zeros(H, np.int64), 0.1, np.empty((1, H), np.int64))
     moving_run(np.zeros((1, H)), np.zeros((1, H)), np.zeros(H, np.bool_), 1.0, 1.0, 1.0, 1.0,
                np.empty((1, H), np.bool_))
+    one, p3, p4 = np.zeros(1), np.zeros((1, H, 3)), np.zeros((1, H, 4))
+    prefix_run(one, p3, p4, one.copy(), one.copy(), one.copy(), p3.copy(), p3.copy(), p4.copy(), p4.copy(),
+               np.zeros(1), np.zeros((H, 3)), np.zeros((H, 4)), np.zeros((H, 4)), np.ones(H), False)
     for given in (False, True):
         frame_state(np.zeros(H, np.int64), mi.copy(), given, np.zeros((2, 1, H, O)), np.zeros((2, 1, H)),
                     mi.copy(), np.zeros(H, np.int64), mi.copy(), mi.copy(), np.zeros(H, np.bool_),
@@ -500,6 +503,14 @@ def warm_up():
     stream_frame(R, RP, RQ, 1, 0, 0, 0, 0.1, z3, np.zeros((1, O, 3)), axes, np.zeros((O, 3)),
                  np.empty((2, 1, H)), np.empty((1, H, 3)), np.empty((2, 1, H, O)), np.empty(3, np.int64))
     _WARM = True
+
+
+@njit(cache=True, error_model="numpy")
+def prefix_run(t, hp, hq, times, T0, T1, P0, P1, Q0, Q1, carry_t, carry_p, carry_q, last_raw, sign, has_last):
+    """``prefix_push`` frame after frame (the batch form): n frames into arrays of n."""
+    for k in range(t.shape[0]):
+        prefix_push(k, t[k], hp[k], hq[k], times, T0, T1, P0, P1, Q0, Q1, carry_t, carry_p, carry_q,
+                    last_raw, sign, has_last or k > 0)
 
 
 @njit(cache=True, error_model="numpy")
