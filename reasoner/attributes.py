@@ -86,22 +86,12 @@ def _pair_kernel(obj_pos, axes, ma, mb, ha, hb, geo, th, need_connect, need_coll
         if need_connect:
             connect = np.zeros(n, bool)
     collide = None
-    if need_collide:
-        collide = np.zeros(n, bool)
-        for a in ma:
-            for b in mb:
-                collide |= _boxes_overlap(obj_pos[:, a], axes[:, a], geo.half[a],
-                                          obj_pos[:, b], axes[:, b], geo.half[b],
-                                          th["contact_margin"])
+    if need_collide:            # the streaming form's test (assemblies_touch), frame after frame
+        collide = np.empty(n, np.bool_)
+        kernels.assemblies_touch_run(np.ascontiguousarray(obj_pos), np.ascontiguousarray(axes),
+                                     np.array(ma, np.int64), np.array(mb, np.int64), geo.half,
+                                     th["contact_margin"], collide)
     return distance, connect, collide
-
-
-def _boxes_overlap(pa, Aa, ha, pb, Ab, hb, margin):
-    """Separating-axis test of two oriented boxes over n frames (n,) bool (see kernels)."""
-    out = np.empty(pa.shape[0], np.bool_)
-    kernels.boxes_overlap(np.ascontiguousarray(pa), np.ascontiguousarray(Aa), ha,
-                          np.ascontiguousarray(pb), np.ascontiguousarray(Ab), hb, margin, out)
-    return out
 
 
 # --------------------------------------------------------------------------

@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["object_axes", "object_axes_rows", "hand_object", "window_speeds", "pair_geometry",
-           "prefix_push", "prefix_run", "held_step", "held_run", "frame_state", "moving_step", "moving_run", "acted_on_step", "acted_on_run", "boxes_overlap", "assemblies_touch",
+           "prefix_push", "prefix_run", "held_step", "held_run", "frame_state", "moving_step", "moving_run", "acted_on_step", "acted_on_run", "boxes_overlap", "assemblies_touch", "assemblies_touch_run",
            "ring_push", "stream_frame", "place_objects", "forward_fill", "warm_up"]
 
 
@@ -410,6 +410,13 @@ def assemblies_touch(obj_pos, axes, ma, mb, half, margin):
             if out[0]:
                 return True
     return False
+
+
+@njit(cache=True, error_model="numpy")
+def assemblies_touch_run(obj_pos, axes, ma, mb, half, margin, out):
+    """``assemblies_touch`` frame after frame (the batch form): obj_pos (n, O, 3), axes (n, O, 3, 3), out (n,)."""
+    for k in range(obj_pos.shape[0]):
+        out[k] = assemblies_touch(obj_pos[k], axes[k], ma, mb, half, margin)
 
 
 @njit(cache=True, error_model="numpy")
