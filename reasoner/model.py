@@ -80,6 +80,8 @@ def frame_codes(attrs: Attributes):
     Returns ``hand`` (n, H) and ``both`` (n,) codes; a code's bits are the
     features of :data:`~.rules.FEATURES` in order, 1 meaning the value in
     :data:`TRUE_VALUE`. ``both`` is -1 where not both hands hold parts.
+    The streaming form (``OnlineRecogniser._codes``) writes the same bits; a
+    test holds the two and ``_values_to_code`` together.
     """
     hand = ((attrs.moving.astype(np.int8) << 3) | ((attrs.in_hand >= 0).astype(np.int8) << 2)
             | ((attrs.acted_on >= 0).astype(np.int8) << 1) | attrs.closed.astype(np.int8))

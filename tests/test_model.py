@@ -135,3 +135,32 @@ def test_packaged_model_is_what_the_shipped_examples_teach():
         for a in compute_attributes(rec.header, chunks(), RULES.thresholds):
             ss.add_frames(a, truths.pop(0), rec.header.hands, RULES.canonical)
     assert train_model(RULES, ss).tables == load_model(None, RULES).tables
+
+
+def test_the_three_codings_of_an_attribute_combination_agree():
+    # the batch codes (frame_codes), the streaming codes (OnlineRecogniser._codes)
+    # and the rules' values (_values_to_code / _bits_to_values) put each feature
+    # on the same bit, for all 16 combinations of each scope
+    from vrdemo.reasoner.attributes import FrameAttributes
+    from vrdemo.reasoner.model import _bits_to_values, _values_to_code
+    from vrdemo.reasoner.online import OnlineRecogniser
+    bits = [[(c >> k) & 1 for k in (3, 2, 1, 0)] for c in range(16)]
+    m = load_model(None, RULES)
+    on = OnlineRecogniser.__new__(OnlineRecogniser)
+    on.hand_table, on.both_table = list(range(16)), list(range(16))
+    a = attrs([b[0] for b in bits], [0 if b[1] else -1 for b in bits], [0 if b[2] else -1 for b in bits],
+              [b[3] for b in bits], both={"valid": [True] * 16, "moving": [b[0] == 1 for b in bits],
+                                          "close": [b[1] == 1 for b in bits],
+                                          "collide": [b[2] == 1 for b in bits],
+                                          "connect": [b[3] == 1 for b in bits]})
+    hand, both = frame_codes(a)
+    assert hand[:, 0].tolist() == list(range(16)) and both.tolist() == list(range(16))
+    for c, (mv, ih, ao, cl) in enumerate(bits):
+        fa = FrameAttributes(c, 0.0, (bool(mv),), (0 if ih else -1,), (0 if ao else -1,), (cl,), (0.0,), (0.0,),
+                             True, bool(mv), bool(ih), bool(ao), bool(cl))
+        hc, bc, *_ = on._codes(fa)
+        assert hc == [c] and bc == c
+        for scope in ("hand", "both"):
+            values = _bits_to_values(scope, c, m.rules)
+            assert _values_to_code(scope, values) == c
+            assert m.classify(scope, values) == m.classes[m.code_tables[scope][c]]
