@@ -19,7 +19,11 @@ from vrdemo.reasoner.table import read_table
 DATA = FsPath(__file__).parent / "data" / "c45"
 WEKA_JAR = "/usr/share/java/weka.jar"
 HAVE_WEKA = shutil.which("java") is not None and os.path.exists(WEKA_JAR)
-needs_weka = [pytest.mark.java, pytest.mark.skipif(not HAVE_WEKA, reason="java or weka.jar missing")]
+
+
+def needs_weka(test):
+    """Marks a test that compares with Weka's J48 (java marker; skipped without Java or weka.jar)."""
+    return pytest.mark.java(pytest.mark.skipif(not HAVE_WEKA, reason="java or weka.jar missing")(test))
 
 
 def load(name):
@@ -69,16 +73,14 @@ DATASETS = ["weather.nominal.arff", "weather.numeric.arff", "contact-lenses.arff
 
 @pytest.mark.parametrize("name", DATASETS)
 @pytest.mark.parametrize("pruned", [True, False], ids=["pruned", "unpruned"])
-@pytest.mark.java
-@pytest.mark.skipif(not HAVE_WEKA, reason="java or weka.jar missing")
+@needs_weka
 def test_text_equals_weka(name, pruned):
     model = fit(name, prune=pruned)
     expected = weka_tree(name, *([] if pruned else ["-U"]))
     assert model.to_text() == expected
 
 
-@pytest.mark.java
-@pytest.mark.skipif(not HAVE_WEKA, reason="java or weka.jar missing")
+@needs_weka
 def test_predictions_with_missing_values_equal_weka():
     """labor has many missing values: labels and probabilities match J48 -p 0."""
     atts, rows, y, classes = load("labor.arff")
@@ -316,8 +318,7 @@ def test_dot_is_valid_looking():
     assert dot.count("[") == dot.count("]")
 
 
-@pytest.mark.java
-@pytest.mark.skipif(not HAVE_WEKA or shutil.which("dot") is None, reason="needs graphviz dot")
+@pytest.mark.skipif(shutil.which("dot") is None, reason="needs graphviz dot")
 def test_dot_parses_with_graphviz():
     subprocess.run(["dot", "-Tsvg"], input=fit("labor.arff").to_dot(), text=True, check=True,
                    capture_output=True)
@@ -357,8 +358,7 @@ def test_init_only_stores_parameters():
     assert not hasattr(model, "tree_")
 
 
-@pytest.mark.java
-@pytest.mark.skipif(not HAVE_WEKA, reason="java or weka.jar missing")
+@needs_weka
 @pytest.mark.parametrize("options,kw", [(["-C", "0.1", "-M", "5"], dict(confidence=0.1, min_leaf=5)),
                                         (["-S"], dict(subtree_raising=False))])
 def test_options_equal_weka(options, kw):

@@ -1,5 +1,7 @@
 """Task graph: steps, edges and snap effects of a small demonstration; merge; exports."""
 import json
+import shutil
+import subprocess
 from pathlib import Path
 
 import networkx as nx
@@ -170,3 +172,11 @@ def test_a_failed_write_leaves_the_old_file_and_no_temporary(demo, tmp_path, mon
                 write_task_graph(demo, p)
         assert p.read_text() == "old"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["g.graphml", "g.png", "g.ttl"]
+
+
+@pytest.mark.skipif(shutil.which("dot") is None, reason="needs graphviz dot")
+def test_dot_renders_with_graphviz(demo):
+    svg = subprocess.run(["dot", "-Tsvg"], input=task_graph_to_dot(demo), text=True, check=True,
+                         capture_output=True).stdout
+    # every step is drawn, and the snap's pin-in-hole with it
+    assert svg.count('class="node"') == demo.number_of_nodes() and "PinInHole" in svg
