@@ -13,6 +13,7 @@ import csv
 import gzip
 import io
 import os
+import re
 from typing import Any
 
 from .c45 import Attribute
@@ -163,6 +164,8 @@ def read_arff(path: str | os.PathLike, class_column: str | None = None, *,
             line = getattr(exc, "line", None)
             where = f"line {line}: " if line not in (None, -1) else ""
             msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            if where:       # liac-arff ends its messages with ", at line N."
+                msg = re.sub(r",? at line -?\d+\.?$", "", msg)
             raise TableError(f"{path}: {where}{msg}") from None
         except (UnicodeDecodeError, ValueError) as exc:
             raise TableError(f"{path}: {str(exc).splitlines()[0]}") from None

@@ -332,7 +332,11 @@ def test_fit_weighted_grid_and_iris():
     y = [("on" if (r[0] == "v0") ^ (r[3] in ("v1", "v2")) ^ (rnd.random() < 0.1) else "off") for r in rows]
     w = [float(rnd.randint(1, 50)) for _ in rows]
     tree = C45().fit(rows, y, atts, weights=w)
-    assert set(tree.predict(rows)) <= {"on", "off"}
+    # an integer weight counts as that many copies of the row, pruning included
+    copies = C45().fit([r for r, k in zip(rows, w) for _ in range(int(k))],
+                       [c for c, k in zip(y, w) for _ in range(int(k))], atts)
+    assert tree.to_text() == copies.to_text() and len(tree.paths()) > 20
+    assert tree.predict(rows) == copies.predict(rows)
     atts, rows, y, classes = load("iris.arff")
     tree = C45().fit(rows, y, atts, classes=classes)
     assert sum(p == t for p, t in zip(tree.predict(rows), y)) / len(y) > 0.95

@@ -48,15 +48,14 @@ def test_csv_errors(tmp_path):
     p.write_text("")
     with pytest.raises(TableError, match="empty file"):
         read_table(p)
-    for err in (TableError("x"),):
-        assert isinstance(err, ValueError)
+    assert issubclass(TableError, ValueError)     # callers may catch ValueError
 
 
 def test_error_is_one_line(tmp_path):
     with pytest.raises(TableError) as info:
         read_table(DATA / "bad.arff")
-    msg = str(info.value)
-    assert "\n" not in msg and "bad.arff" in msg and "line" in msg
+    # the file, the line, and what is wrong there (the value not declared)
+    assert str(info.value) == f"{DATA / 'bad.arff'}: line 6: Data value z not found in nominal declaration"
 
 
 def test_arff_weather():
