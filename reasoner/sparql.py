@@ -229,9 +229,8 @@ class _Shortener:
     """Terms as table cells: IRIs with the longest matching prefix, literals plain."""
 
     def __init__(self, prefixes: Mapping[str, str]):
-        # (namespace, "prefix:"), longest namespace first; the same with "<" for TSV cells
+        # (namespace, "prefix:"), longest namespace first
         self.by_len = [(ns, f"{p}:") for p, ns in sorted(prefixes.items(), key=lambda kv: -len(kv[1]))]
-        self.lt = [("<" + ns, pc, len(ns) + 1) for ns, pc in self.by_len]
 
     def iri(self, iri: str) -> str:
         for ns, pc in self.by_len:
@@ -247,8 +246,8 @@ class _Shortener:
         where a cell starts, and ``str.replace`` does them all at once.
         """
         distinct = set(col)
-        iris = [c for c in distinct if c[:1] == "<"]
-        cells = {c: self.tsv(c) for c in distinct if c[:1] != "<"}
+        iris = [c for c in distinct if c[:1] == "<" and c[:2] != "<<"]      # not a quoted triple
+        cells = {c: self.tsv(c) for c in distinct.difference(iris)}
         if iris:
             text = "\n".join(iris)
             for ns, pc in self.by_len:
@@ -257,15 +256,10 @@ class _Shortener:
         return list(map(cells.__getitem__, col))
 
     def tsv(self, cell: str) -> str:
-        """A cell of SPARQL TSV results (a term in Turtle syntax) as a table cell."""
+        """A cell of SPARQL TSV results other than an IRI (:meth:`column` does those) as a table cell."""
         if not cell:
             return ""
         c0 = cell[0]
-        if c0 == "<":
-            for lt, pc, k in self.lt:
-                if cell.startswith(lt):
-                    return pc + cell[k:-1]
-            return cell
         if c0 == '"':
             end = cell.rfind('"')
             lex, suffix = cell[1:end], cell[end + 1:]

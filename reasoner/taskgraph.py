@@ -30,7 +30,7 @@ from typing import Sequence
 import networkx as nx
 from rdflib import RDFS
 
-from .atomic import atomic_path
+from .atomic import atomic_path, atomic_write
 from .facts import _PREFIXES, _Syntax, _subject, activity_iri, resource_iri
 from .namespace import DATA, VR
 from .records import Header, Segment
@@ -565,7 +565,7 @@ FORMATS = (".ttl", ".nt", ".graphml", ".dot", ".png")
 def write_task_graph(G: nx.DiGraph, path) -> None:
     """Write a task graph; the format follows the extension.
 
-    ``.ttl`` (Turtle via :func:`task_graph_to_rdf`), ``.nt``, ``.graphml``
+    ``.ttl`` and ``.nt`` (:func:`task_graph_rdf_text`), ``.graphml``
     (lists as JSON strings), ``.dot`` (:func:`task_graph_to_dot`) or
     ``.png`` (steps left to right by time, one lane per hand). The file
     appears whole or not at all (written under a temporary name, renamed).
@@ -583,12 +583,10 @@ def write_task_graph(G: nx.DiGraph, path) -> None:
     if ext == ".png":
         _draw_png(G, path)              # save_figure writes through a temporary file
         return
-    with atomic_path(path) as tmp:
-        if ext in (".ttl", ".nt"):
-            with open(tmp, "w", encoding="utf-8") as f:
-                f.write(task_graph_rdf_text(G, fmt=ext[1:]))
-        elif ext == ".graphml":
+    if ext == ".graphml":
+        with atomic_path(path) as tmp:
             nx.write_graphml(_graphml_ready(G), tmp)
-        else:
-            with open(tmp, "w", encoding="utf-8") as f:
-                f.write(task_graph_to_dot(G))
+        return
+    text = task_graph_rdf_text(G, fmt=ext[1:]) if ext in (".ttl", ".nt") else task_graph_to_dot(G)
+    with atomic_write(path) as f:
+        f.write(text)
