@@ -678,9 +678,18 @@ class _FrameReader:
         hand, or has a field the header does not allow. That path then finds
         the line and says what is wrong with it.
         """
+        # joined by commas, lines lose their bounds: a line holding two frames,
+        # or a frame split over two lines, would still decode. So every line
+        # must be one object, and the block must give one frame per line.
+        for r in raws:
+            if not (r[:1] == b"{" or r.lstrip(_WS)[:1] == b"{") or not (
+                    r[-2:] == b"}\n" or r.rstrip(_WS)[-1:] == b"}"):
+                return False
         try:
             frames = self.decode_block(b"[" + b",".join(raws) + b"]")
         except (msgspec.DecodeError, msgspec.ValidationError):
+            return False
+        if len(frames) != len(raws):
             return False
         names, O = self.names, self.O
         try:

@@ -239,6 +239,21 @@ def test_a_bad_line_inside_a_block_is_found(tmp_path):
     assert len(c) == 199 and [s.line for s in rep.skipped] == [62]
 
 
+def test_a_block_keeps_its_line_bounds(tmp_path):
+    # joined into one array, two frames on one line, or one frame over two
+    # lines, would decode; they must be refused as the line-by-line path does
+    fr = [json.dumps(f) for f in _mixed_frames(60)]
+    two = fr[:20] + [fr[20] + "," + fr[21]] + fr[22:]
+    err(tmp_path, two, 22, None)
+    cut = fr[30].index('"objects"')
+    split = fr[:30] + [fr[30][:cut - 1], fr[30][cut:]] + fr[31:]
+    err(tmp_path, split, 32, None)
+    # both in one block: the frame counts would match
+    both = fr[:20] + [fr[20] + "," + fr[21], fr[22][:fr[22].index('"objects"') - 1],
+                      fr[22][fr[22].index('"objects"'):]] + fr[23:]
+    err(tmp_path, both, 22, None)
+
+
 def test_optional_fields(tmp_path):
     fr = frames(3)
     fr[1]["held"] = {"left": "rod_1", "right": None}
