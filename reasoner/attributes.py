@@ -13,15 +13,15 @@ turns a part in place still counts as moving.
 Two forms give identical results (a test checks it):
 
 - :func:`compute_attributes` works on whole :class:`~.records.Chunk` s of a
-  recording (the form ``vrdemo reason`` uses): prefix sums, hysteresis,
-  candidates and the two-hand bookkeeping are vectorised with numpy;
+  recording (the form ``vrdemo reason`` uses), one kernel call per chunk for
+  each stage; the two-hand bookkeeping walks the runs between snap events;
 - :class:`StreamingAttributes` takes one frame at a time and returns the
-  attributes of every frame whose window has become complete, with the same
-  decisions written frame by frame.
+  attributes of every frame whose window has become complete.
 
-Both call the same compiled geometry (:mod:`.kernels`: speeds, distances to
-boxes, connectors, box overlap), so their numbers are the same bits; the
-tests check that the two ways of making the decisions agree.
+Both run the same compiled rules (:mod:`.kernels`: prefix sums, speeds,
+distances to boxes, ObjectInHand, ObjectActedOn, Moving's hysteresis,
+connectors, box overlap), the batch form frame after frame over a chunk and
+the streaming form one frame at a time, so their numbers are the same bits.
 """
 from __future__ import annotations
 
@@ -55,7 +55,7 @@ class FrameInput:
 
 
 # --------------------------------------------------------------------------
-# array kernels (any leading shape)
+# geometry of chunks and two-hand pairs
 
 def _axes(obj_quat):
     """Object axes (n, O, 3, 3); a pose unchanged since the frame before reuses its axes."""

@@ -1,8 +1,10 @@
 """Small rigid-body geometry: quaternions, boxes, and the connector test.
 
 Quaternions are ``[x, y, z, w]``. Functions take numpy arrays and broadcast
-over leading axes. The simulator uses them; the reasoner's per-frame path
-has compiled equivalents in :mod:`.kernels`.
+over leading axes. The simulator uses the quaternion and connector helpers;
+the reasoner's per-frame path has compiled equivalents in :mod:`.kernels`,
+and ``boxes_overlap`` here is the plain reference the box kernel is tested
+against.
 
 The connector test is the paper's section 3.2, equations 1 and 2:
 

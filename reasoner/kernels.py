@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["object_axes", "object_axes_rows", "hand_object", "window_speeds", "pair_geometry",
-           "prefix_push", "prefix_run", "held_step", "held_run", "frame_state", "moving_step", "moving_run", "acted_on_step", "acted_on_run", "boxes_overlap", "assemblies_touch", "assemblies_touch_run",
+           "prefix_push", "prefix_run", "held_step", "held_run", "frame_state", "moving_step", "moving_run", "acted_on_step", "acted_on_run", "box_pair_overlap", "boxes_overlap", "assemblies_touch", "assemblies_touch_run",
            "ring_push", "stream_frame", "place_objects", "forward_fill", "warm_up"]
 
 
@@ -201,11 +201,10 @@ def pair_geometry(obj_pos, axes, conn_obj, conn_local, side, eps_d, eps_cos, dis
 @njit(cache=True, error_model="numpy")
 def prefix_push(i, t, hp, hq, times, T0, T1, P0, P1, Q0, Q1, carry_t, carry_p, carry_q,
                 last_raw, sign, has_last):
-    """Append frame ``i`` to the prefix sums (the streaming form's one-frame step).
+    """Append frame ``i`` to the prefix sums (both forms: ``ring_push``, ``prefix_run``).
 
     Quaternions are sign-aligned with the previous frame's as recorded (q and
-    -q are one rotation), then summed; the arithmetic is that of
-    ``np.multiply.accumulate`` and ``np.add.accumulate`` in the batch form.
+    -q are one rotation), then summed, one frame after the other.
     """
     H = hp.shape[0]
     times[i] = t
@@ -233,7 +232,7 @@ def prefix_push(i, t, hp, hq, times, T0, T1, P0, P1, Q0, Q1, carry_t, carry_p, c
 def acted_on_step(dist, approach, held, acted, radius, approach_speed, hold, recede_speed):
     """ObjectActedOn of one frame for each hand, updating ``acted`` (H,) in place.
 
-    The same rule as the batch form's: the candidate is the nearest object
+    Both forms run it (the batch form through ``acted_on_run``): the candidate is the nearest object
     within ``radius`` approached faster than ``approach_speed`` (never the
     hand's own); the current object stays while the empty hand keeps within
     ``hold`` of it without moving away faster than ``recede_speed``, unless
@@ -354,60 +353,54 @@ def acted_on_run(dist, approach, held, acted, radius, approach_speed, hold, rece
 
 
 @njit(cache=True, error_model="numpy")
-def boxes_overlap(pa, Aa, ha, pb, Ab, hb, margin, out):
-    """Separating-axis test of two oriented boxes over F frames.
+def box_pair_overlap(pa, Aa, ha, pb, Ab, hb, margin):
+    """Separating-axis test of two oriented boxes in one frame (no allocation).
 
-    pa, pb (F, 3) centres; Aa, Ab (F, 3, 3) the boxes' own axes in world
-    (rows); ha, hb (3,) half extents, each grown by ``margin``. Fills out (F,)
-    with True where the boxes overlap (no axis among their 6 face normals and
-    9 edge cross products separates them).
+    pa, pb (3,) centres; Aa, Ab (3, 3) the boxes' own axes in world (rows);
+    ha, hb (3,) half extents, each grown by ``margin``. True where the boxes
+    overlap: no axis among their 6 face normals and 9 edge cross products
+    separates them.
     """
-    F = pa.shape[0]
-    ax = np.empty((15, 3))
-    for f in range(F):
+    dx, dy, dz = pb[0] - pa[0], pb[1] - pa[1], pb[2] - pa[2]
+    for k in range(15):
+        if k < 3:
+            x, y, z = Aa[k, 0], Aa[k, 1], Aa[k, 2]
+        elif k < 6:
+            x, y, z = Ab[k - 3, 0], Ab[k - 3, 1], Ab[k - 3, 2]
+        else:
+            i, j = (k - 6) // 3, (k - 6) % 3
+            a0, a1, a2 = Aa[i, 0], Aa[i, 1], Aa[i, 2]
+            b0, b1, b2 = Ab[j, 0], Ab[j, 1], Ab[j, 2]
+            x, y, z = a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+        if math.sqrt(x * x + y * y + z * z) <= 1e-9:
+            continue
+        ra = 0.0
+        rb = 0.0
         for i in range(3):
-            for j in range(3):
-                ax[i, j] = Aa[f, i, j]
-                ax[3 + i, j] = Ab[f, i, j]
-        k = 6
-        for i in range(3):
-            for j in range(3):
-                a0, a1, a2 = Aa[f, i, 0], Aa[f, i, 1], Aa[f, i, 2]
-                b0, b1, b2 = Ab[f, j, 0], Ab[f, j, 1], Ab[f, j, 2]
-                ax[k, 0] = a1 * b2 - a2 * b1
-                ax[k, 1] = a2 * b0 - a0 * b2
-                ax[k, 2] = a0 * b1 - a1 * b0
-                k += 1
-        dx, dy, dz = pb[f, 0] - pa[f, 0], pb[f, 1] - pa[f, 1], pb[f, 2] - pa[f, 2]
-        hit = True
-        for k in range(15):
-            x, y, z = ax[k, 0], ax[k, 1], ax[k, 2]
-            if math.sqrt(x * x + y * y + z * z) <= 1e-9:
-                continue
-            ra = 0.0
-            rb = 0.0
-            for i in range(3):
-                ra = ra + abs(x * Aa[f, i, 0] + y * Aa[f, i, 1] + z * Aa[f, i, 2]) * (ha[i] + margin)
-                rb = rb + abs(x * Ab[f, i, 0] + y * Ab[f, i, 1] + z * Ab[f, i, 2]) * (hb[i] + margin)
-            if abs(x * dx + y * dy + z * dz) > (ra + rb) * (1.0 + 1e-12):
-                hit = False
-                break
-        out[f] = hit
+            ra = ra + abs(x * Aa[i, 0] + y * Aa[i, 1] + z * Aa[i, 2]) * (ha[i] + margin)
+            rb = rb + abs(x * Ab[i, 0] + y * Ab[i, 1] + z * Ab[i, 2]) * (hb[i] + margin)
+        if abs(x * dx + y * dy + z * dz) > (ra + rb) * (1.0 + 1e-12):
+            return False
+    return True
+
+
+@njit(cache=True, error_model="numpy")
+def boxes_overlap(pa, Aa, ha, pb, Ab, hb, margin, out):
+    """``box_pair_overlap`` over F frames: pa, pb (F, 3); Aa, Ab (F, 3, 3); out (F,)."""
+    for f in range(pa.shape[0]):
+        out[f] = box_pair_overlap(pa[f], Aa[f], ha, pb[f], Ab[f], hb, margin)
 
 
 @njit(cache=True, error_model="numpy")
 def assemblies_touch(obj_pos, axes, ma, mb, half, margin):
     """One frame: does any box of assembly ``ma`` overlap any box of ``mb``?
 
-    obj_pos (O, 3), axes (O, 3, 3), ma and mb object indices; the test of
-    ``boxes_overlap``, stopping at the first pair that overlaps.
+    obj_pos (O, 3), axes (O, 3, 3), ma and mb object indices; stops at the
+    first pair that overlaps.
     """
-    out = np.empty(1, np.bool_)
     for a in ma:
         for b in mb:
-            boxes_overlap(obj_pos[a:a + 1], axes[a:a + 1], half[a], obj_pos[b:b + 1], axes[b:b + 1],
-                          half[b], margin, out)
-            if out[0]:
+            if box_pair_overlap(obj_pos[a], axes[a], half[a], obj_pos[b], axes[b], half[b], margin):
                 return True
     return False
 
@@ -467,44 +460,27 @@ _WARM = False
 
 
 def warm_up():
-    """Compile (or load from the cache) every kernel now, not on a live frame."""
+    """Compile (or load from the cache) every kernel the streaming form calls, not on a live frame.
+
+    The kernels those call (``window_speeds``, ``held_step`` ...) are compiled
+    with them; the batch form's kernels are compiled on its first chunk.
+    """
     global _WARM
     if _WARM:
         return
     H, O = 1, 1
     q = np.array([[0.0, 0.0, 0.0, 1.0]])
     axes = object_axes(q)[None]
-    object_axes_rows(q[None], np.empty((1, 1, 3, 3)))
     z3 = np.zeros((1, H, 3))
-    hand_object(z3, z3, np.zeros((1, O, 3)), axes, np.zeros((O, 3)), np.empty((1, H, O)),
-                np.empty((1, H, O)))
-    i = np.zeros(1, np.int64)
-    window_speeds(np.zeros(1), np.zeros(1), np.zeros(1), z3, z3, q[None].copy(), q[None].copy(),
-                  i, i, i, 0.1, np.empty((1, H)), np.empty((1, H)), np.empty((1, H, 3)))
     R, RP, RQ = np.zeros((3, 2)), np.zeros((2, 2, H, 3)), np.zeros((2, 2, H, 4))
     RQ[:, :, :, 3] = 1.0
     ring_push(0, 0.0, np.zeros((H, 3)), q.copy(), R, RP, RQ, np.zeros(1), np.ones((H, 12)), False)
-    acted_on_step(np.zeros((H, O)), np.zeros((H, O)), np.full(H, -1, np.int64),
-                  np.full(H, -1, np.int64), 1.0, 1.0, 1.0, 1.0)
-    acted_on_run(np.zeros((1, H, O)), np.zeros((1, H, O)), np.full((1, H), -1, np.int64),
-                 np.full(H, -1, np.int64), 1.0, 1.0, 1.0, 1.0, np.empty((1, H), np.int64))
     mi = np.full(H, -1, np.int64)
-    held_run(np.zeros((1, H), np.int64), mi[None].copy(), np.zeros(1, np.bool_), np.zeros((1, H, O)),
-             mi.copy(), np.zeros(H, np.int64), 0.1, np.empty((1, H), np.int64))
-    moving_run(np.zeros((1, H)), np.zeros((1, H)), np.zeros(H, np.bool_), 1.0, 1.0, 1.0, 1.0,
-               np.empty((1, H), np.bool_))
-    one, p3, p4 = np.zeros(1), np.zeros((1, H, 3)), np.zeros((1, H, 4))
-    prefix_run(one, p3, p4, one.copy(), one.copy(), one.copy(), p3.copy(), p3.copy(), p4.copy(), p4.copy(),
-               np.zeros(1), np.zeros((H, 3)), np.zeros((H, 4)), np.zeros((H, 4)), np.ones(H), False)
-    for given in (False, True):
-        frame_state(np.zeros(H, np.int64), mi.copy(), given, np.zeros((2, 1, H, O)), np.zeros((2, 1, H)),
-                    mi.copy(), np.zeros(H, np.int64), mi.copy(), mi.copy(), np.zeros(H, np.bool_),
-                    np.zeros(9))
+    frame_state(np.zeros(H, np.int64), mi.copy(), False, np.zeros((2, 1, H, O)), np.zeros((2, 1, H)),
+                mi.copy(), np.zeros(H, np.int64), mi.copy(), mi.copy(), np.zeros(H, np.bool_), np.zeros(9))
     pair_geometry(np.zeros((1, 2, 3)), object_axes(np.repeat(q, 2, 0))[None],
                   np.array([0, 1], np.int64), np.zeros((2, 3, 3)), np.array([0, 1], np.int64),
                   0.1, 0.1, np.empty(1), np.empty(1, np.bool_))
-    boxes_overlap(np.zeros((1, 3)), axes[:, 0], np.zeros(3), np.zeros((1, 3)), axes[:, 0],
-                  np.zeros(3), 0.0, np.empty(1, np.bool_))
     assemblies_touch(np.zeros((2, 3)), object_axes(np.repeat(q, 2, 0)), np.array([0], np.int64),
                      np.array([1], np.int64), np.zeros((2, 3)), 0.0)
     stream_frame(R, RP, RQ, 1, 0, 0, 0, 0.1, z3, np.zeros((1, O, 3)), axes, np.zeros((O, 3)),

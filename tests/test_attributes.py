@@ -171,3 +171,23 @@ def test_a_long_reach_acts_on_its_target_from_the_start():
     moving = np.flatnonzero(a["moving"][:, 0])
     assert len(moving) > 60
     assert (a["acted_on"][moving, 0] == 0).all()
+
+
+def test_box_overlap_kernel_agrees_with_the_plain_numpy_test():
+    # kernels.box_pair_overlap (every Collide-flag) against geometry.boxes_overlap,
+    # the readable reference, on random boxes near each other
+    from vrdemo.reasoner import kernels
+    from vrdemo.reasoner.geometry import boxes_overlap, quat_rotate
+    rng = np.random.default_rng(7)
+    eye = np.eye(3)
+    hits = 0
+    for _ in range(400):
+        q = rng.normal(size=(2, 4))
+        q /= np.linalg.norm(q, axis=1, keepdims=True)
+        p = rng.uniform(-0.3, 0.3, size=(2, 3))
+        h = rng.uniform(0.02, 0.2, size=(2, 3))
+        A = [np.ascontiguousarray(quat_rotate(np.broadcast_to(qi, (3, 4)), eye)) for qi in q]
+        want = boxes_overlap(p[0], q[0], h[0], p[1], q[1], h[1], 0.01)
+        assert kernels.box_pair_overlap(p[0], A[0], h[0], p[1], A[1], h[1], 0.01) == want
+        hits += want
+    assert 50 < hits < 350                # both answers are exercised
