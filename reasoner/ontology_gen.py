@@ -87,10 +87,7 @@ def class_name(scope: str, name: str, rules: Rules) -> str:
     ValueError
         The name would clash with a core term that is not an activity.
     """
-    try:
-        name = rules.canonical(name)
-    except KeyError:
-        pass
+    name = rules.name_of(name)
     local = _local(name)
     if scope == "both" and name in rules.activity_names("hand"):
         local = "TwoHand" + local

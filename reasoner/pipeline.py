@@ -166,13 +166,12 @@ def reason(path, model: ActivityModel, *, allow_truncated: bool = False,
             yield a, hc, bc
 
     def finish() -> ReasonResult:
-        n = sum(len(x) for x in acc["t"])
-        cat = {k: (np.concatenate(v) if n else None) for k, v in acc.items()}
-        t = cat["t"] if n else np.zeros(0)
-        hand = cat["hand"] if n else np.zeros((0, H), np.int16)
-        both = cat["both"] if n else np.zeros(0, np.int16)
-        ih = cat["in_hand"] if n else np.zeros((0, H), np.int16)
-        ao = cat["acted"] if n else np.zeros((0, H), np.int16)
+        if acc["t"]:
+            cat = {k: np.concatenate(v) for k, v in acc.items()}
+        else:                                   # no frame: empty columns of the right shapes
+            cat = {"t": np.zeros(0), "line": np.zeros(0, np.int64), "both": np.zeros(0, np.int16),
+                   **{k: np.zeros((0, H), np.int16) for k in ("hand", "in_hand", "acted")}}
+        t, hand, both, ih, ao = cat["t"], cat["hand"], cat["both"], cat["in_hand"], cat["acted"]
         segs = build_segments(t, hand, both, ih, ao, model.classes, header.hands,
                               tuple(o.id for o in header.objects), min_frames)
         truth = None
@@ -186,10 +185,8 @@ def reason(path, model: ActivityModel, *, allow_truncated: bool = False,
                     prev, d = tr, tr or {}
                     r = (d.get("left"), d.get("right"), d.get("both"))
                 rows.append(r)
-            cols = list(zip(*rows)) if rows else [(), (), ()]
-            truth = {ch: list(col) for ch, col in zip(("left", "right", "both"), cols)}
-        return ReasonResult(header, rec.report, model.classes, t,
-                            cat["line"] if n else np.zeros(0, np.int64), hand, both, ih, ao, segs,
+            truth = {ch: list(col) for ch, col in zip(("left", "right", "both"), zip(*rows))}
+        return ReasonResult(header, rec.report, model.classes, t, cat["line"], hand, both, ih, ao, segs,
                             list(engine.snaps), truth, str(path))
 
     result = None
@@ -198,19 +195,25 @@ def reason(path, model: ActivityModel, *, allow_truncated: bool = False,
             from .facts import write_facts
             labels: deque = deque()        # each chunk's labels, handed over in step
 
+            read_all = False
+
             def attrs_iter():
+                nonlocal read_all
                 for a, hc, bc in labelled():
                     labels.append({
                         **{h: [names[c] for c in hc[:, k].tolist()] for k, h in enumerate(header.hands)},
                         "both": [names[c] for c in bc.tolist()]})
                     yield a
+                read_all = True
 
             def labels_iter():
                 while labels:
                     yield labels.popleft()
 
-            def segments_iter():           # asked for after every frame: the result is complete
+            def segments_iter():           # write_facts asks for them after every frame
                 nonlocal result
+                if not read_all:
+                    raise RuntimeError("segments asked for before the last frame was read")
                 result = finish()
                 yield from result.segments
 
