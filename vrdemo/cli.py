@@ -158,11 +158,15 @@ def _segments_document(res, path) -> dict:
             "segments": segments_to_dicts(res.segments), "snaps": res.snaps}
 
 
+def _dump_json(obj, f):
+    json.dump(obj, f, indent=1)
+    f.write("\n")
+
+
 def _write_json_atomic(path, obj):
     from vrdemo.reasoner.atomic import atomic_write
     with atomic_write(path) as f:
-        json.dump(obj, f, indent=1)
-        f.write("\n")
+        _dump_json(obj, f)
 
 
 def _check_output(path, exts, what):
@@ -199,7 +203,8 @@ def cmd_reason(args) -> int:
             print(line, file=sys.stderr)
         print(timeline_table(res))
         if args.segments:
-            _write_json_atomic(tmp["segments"], _segments_document(res, path))
+            with open(tmp["segments"], "w", encoding="utf-8") as f:      # tmp: renamed at the end
+                _dump_json(_segments_document(res, path), f)
         if args.taskgraph:
             from vrdemo.reasoner.pipeline import recording_id
             from vrdemo.reasoner.taskgraph import build_task_graph, write_task_graph
