@@ -28,6 +28,7 @@ field in Python, which gives the precise message.
 from __future__ import annotations
 
 import itertools
+import gzip
 import json
 import math
 import os
@@ -67,6 +68,24 @@ _POSE_FIELDS = ("pos", "quat")
 _chain = itertools.chain.from_iterable
 _astuple = msgspec.structs.astuple
 _UNSET = msgspec.UNSET
+
+
+_CUT_HEADER = "corrupt gzip: compressed stream ends before the end of the header line"
+
+
+def _cut_short(path) -> bool:
+    """Whether a .gz file's compressed stream ends early (read to its end to know)."""
+    if not str(path).endswith(".gz"):
+        return False
+    try:
+        with gzip.open(path, "rb") as f:
+            while f.read(1 << 20):
+                pass
+    except EOFError:
+        return True
+    except (OSError, zlib.error):
+        return False
+    return False
 
 
 class RecordingError(ValueError):
@@ -1147,7 +1166,7 @@ class Recording:
 
     def _read_header(self) -> tuple[int, Header]:
         line = 0
-        # A cut gzip stream is reported by chunks(); here only the first line matters.
+        # a gzip stream cut inside the header is reported here; cut later, by chunks()
         report = ReadReport(self.path)
         for raw in _file_lines(self.path, report, True):
             line += 1
@@ -1160,10 +1179,13 @@ class Recording:
             except UnicodeDecodeError:
                 raise RecordingError(self.path, line, None, "header is not UTF-8 text (binary file?)") from None
             except ValueError as e:
+                # a header cut by the end of a gzip stream has no line break
+                if report.truncated or (not raw.endswith(b"\n") and _cut_short(self.path)):
+                    raise RecordingError(self.path, line, None, _CUT_HEADER) from None
                 raise RecordingError(self.path, line, None, f"header is not valid JSON ({e})") from None
             return line, parse_header(obj, line, path=self.path, report=self.report)
         if report.truncated:
-            raise RecordingError(self.path, 1, None, "corrupt gzip: compressed stream ends before the header line")
+            raise RecordingError(self.path, line or 1, None, _CUT_HEADER)
         raise RecordingError(self.path, None, None, "empty file: no header line")
 
     def chunks(self) -> Iterator[Chunk]:

@@ -369,6 +369,20 @@ def test_not_gzip_at_all(tmp_path):
         read_recording(p)
 
 
+def test_gzip_cut_inside_the_header(tmp_path):
+    # after two blank lines: the message names the header's line, and the cut
+    p = tmp_path / "cut.jsonl.gz"
+    z = gzip.compress(b"\n\n" + json.dumps(HEADER).encode() + b"\n" + json.dumps(frame(0.0)).encode() + b"\n")
+    p.write_bytes(z[:len(z) // 3])
+    with pytest.raises(RecordingError, match=r"cut\.jsonl\.gz: line 3: corrupt gzip: .*ends before the end "
+                                             r"of the header line"):
+        read_recording(p)
+    # a whole header that is not JSON is still said to be so
+    p.write_bytes(gzip.compress(b'{"format": oops\n'))
+    with pytest.raises(RecordingError, match="line 1: header is not valid JSON"):
+        read_recording(p)
+
+
 # ---------------------------------------------------------------- header errors
 
 @pytest.mark.parametrize("change, field", [
