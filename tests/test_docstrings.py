@@ -9,17 +9,22 @@ import vrdemo
 import vrdemo.reasoner
 import vrdemo.sim
 
-MODULES = sorted(m.name for pkg in (vrdemo, vrdemo.reasoner, vrdemo.sim)
-                 for m in pkgutil.iter_modules(pkg.__path__, pkg.__name__ + ".")
-                 if not m.ispkg and m.name != "vrdemo.__main__")
+ALL = sorted(m.name for pkg in (vrdemo, vrdemo.reasoner, vrdemo.sim)
+             for m in pkgutil.iter_modules(pkg.__path__, pkg.__name__ + ".")
+             if not m.ispkg and m.name != "vrdemo.__main__")
+FINDER = doctest.DocTestFinder()
+#: the modules whose docstrings hold examples that run (not all marked +SKIP)
+MODULES = [n for n in ALL if any(not e.options.get(doctest.SKIP)
+                                 for t in FINDER.find(importlib.import_module(n)) for e in t.examples)]
 
 
-def test_the_modules_are_found():
-    assert {"vrdemo.cli", "vrdemo.reasoner.sparql", "vrdemo.reasoner.taskgraph", "vrdemo.sim.snap"} <= set(MODULES)
+def test_the_modules_with_examples_are_found():
+    assert {"vrdemo.reasoner.sparql", "vrdemo.reasoner.taskgraph", "vrdemo.reasoner.facts",
+            "vrdemo.reasoner.evaluate"} <= set(MODULES)
 
 
 @pytest.mark.parametrize("name", MODULES)
 def test_docstring_examples(name):
-    module = importlib.import_module(name)
-    result = doctest.testmod(module, optionflags=doctest.ELLIPSIS, report=True)
+    result = doctest.testmod(importlib.import_module(name), optionflags=doctest.ELLIPSIS, report=True)
+    assert result.attempted > 0
     assert result.failed == 0, f"{result.failed} of {result.attempted} examples in {name} failed (printed above)"

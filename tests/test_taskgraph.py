@@ -154,24 +154,23 @@ def test_write_formats(demo, tmp_path):
 
 
 def test_a_failed_write_leaves_the_old_file_and_no_temporary(demo, tmp_path, monkeypatch):
-    from vrdemo.reasoner import taskgraph
+    # the write fails at its very end, when the file would take its name: a
+    # writer that wrote in place would already have replaced the old file
+    from vrdemo.reasoner import atomic, taskgraph
     from vrdemo.cli import TASKGRAPH_FORMATS
     assert TASKGRAPH_FORMATS == taskgraph.FORMATS
-    for ext in ("ttl", "graphml", "png"):
+
+    def no_rename(src, dst):
+        raise OSError("disk full")
+    for ext in ("ttl", "nt", "dot", "graphml", "png"):
         p = tmp_path / f"g.{ext}"
         p.write_text("old")
-
-        def boom(*a, **k):
-            raise RuntimeError("disk full")
         with monkeypatch.context() as m:
-            m.setattr(taskgraph, "task_graph_rdf_text", boom)
-            m.setattr(taskgraph.nx, "write_graphml", boom)
-            m.setattr(taskgraph, "_graphml_ready", boom)
-            m.setattr("vrdemo.reasoner.plots.save_figure", boom)
-            with pytest.raises(RuntimeError, match="disk full"):
+            m.setattr(atomic.os, "replace", no_rename)
+            with pytest.raises(OSError, match="disk full"):
                 write_task_graph(demo, p)
         assert p.read_text() == "old"
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["g.graphml", "g.png", "g.ttl"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["g.dot", "g.graphml", "g.nt", "g.png", "g.ttl"]
 
 
 @pytest.mark.skipif(shutil.which("dot") is None, reason="needs graphviz dot")
