@@ -122,13 +122,6 @@ def build_graph(quick: bool):
 
 
 def run(quick: bool, seed: int = 0):
-    try:
-        import vrdemo.reasoner.recording  # noqa: F401
-    except ImportError:
-        msg = "SKIPPED: the reader (vrdemo.reasoner.recording) is missing"
-        C.table("sparql", ["what", "result"], [["shipped queries", msg]])
-        C.target(NAME, "shipped queries", msg, "<= 50 ms", None)
-        return
     from rdflib.plugins.sparql import prepareQuery
     from vrdemo.reasoner.sparql import DEFAULT_PREFIXES, run_query, shipped_queries, shipped_query
     frames, segments, snaps, G, g, store, btimes = build_graph(quick)
@@ -153,8 +146,7 @@ def run(quick: bool, seed: int = 0):
     for name, text, bind, info in jobs:
         def ox_fn(text=text, bind=bind):
             out = run_query(store, text, bindings=bind)
-            last = out.rstrip().splitlines()[-1]
-            return last.strip("()")
+            return int(out.rstrip().splitlines()[-1].strip("()").split()[0])       # "(N rows)"
         initb = None
         if bind:
             from rdflib import URIRef
@@ -164,21 +156,23 @@ def run(quick: bool, seed: int = 0):
 
         def rdf_fn(pq=pq, initb=initb):
             r = g.query(pq, initBindings=initb) if initb else g.query(pq)
-            return f"{len(list(r)):,} rows"
+            return len(list(r))
         (st_o, ts_o, rows_o), _ = _timed(ox_fn, runs, budget, limit)
         (st_r, ts_r, rows_r), _ = _timed(rdf_fn, runs, budget, limit)
         med_o = statistics.median(ts_o) if ts_o else None
         med_r = statistics.median(ts_r) if ts_r else None
         ok = med_o is not None and med_o <= TARGET
-        rows.append([name, rows_o or "", C.ms(med_o) if med_o is not None else st_o, len(ts_o),
-                     C.ms(med_r) if med_r is not None else st_r, len(ts_r),
+        n_rows = f"{rows_o:,} rows" if rows_o is not None else ""
+        same = "" if rows_o is None or rows_r is None else ("yes" if rows_o == rows_r else f"NO ({rows_r:,})")
+        rows.append([name, n_rows, C.ms(med_o) if med_o is not None else st_o, len(ts_o),
+                     C.ms(med_r) if med_r is not None else st_r, len(ts_r), same,
                      f"{med_r / med_o:,.1f}x" if med_o and med_r else "",
                      "INFO" if info else "PASS" if ok else "FAIL"])
         C.target(NAME, name, C.ms(med_o) if med_o is not None else st_o, "<= 50 ms", ok,
-                 f"{rows_o}; rdflib {C.ms(med_r) if med_r is not None else st_r}", info=info)
+                 f"{n_rows or st_o}; rdflib {C.ms(med_r) if med_r is not None else st_r}", info=info)
     C.table(f"sparql: shipped queries on the task graph ({n_steps:,} steps, {n_trip:,} triples)"
-            + (" (quick: 6-minute recording)" if quick else ""),
+            + (" (quick: six minutes of assembly)" if quick else ""),
             ["query", "rows", "pyoxigraph run_query median", "runs", "rdflib median", "runs",
-             "rdflib / ours", "<= 50 ms"], rows,
+             "same rows in rdflib", "rdflib / ours", "<= 50 ms"], rows,
             [f"time limit per (engine, query) {limit:.0f} s; up to {runs} runs within {budget:.0f} s "
              "after one warm-up."])
