@@ -188,9 +188,11 @@ class AttributeEngine:
         self.geo = _Geometry(header)
         H = len(header.hands)
         self.H = H
-        self.moving = [False] * H
-        self.acted = [-1] * H
-        self.derived_held = np.full(H, -1, np.int64)     # updated in place by kernels.held_step
+        # updated in place by the kernels: held derived from grips, and for the
+        # batch form Moving's hysteresis state and the object each hand acts on
+        self.moving = np.zeros(H, np.bool_)
+        self.acted = np.full(H, -1, np.int64)
+        self.derived_held = np.full(H, -1, np.int64)
         self.prev_grip = np.zeros(H, np.int64)
         self.asm = _Assemblies(len(header.objects))
         self.snaps: list[dict] = []
@@ -383,17 +385,12 @@ def _batch_chunk(engine: AttributeEngine, tl: _HandTimeline, c: Chunk, half_w: f
     kernels.held_run(c.grip.astype(np.int64), held_in, given, dist, engine.derived_held,
                      engine.prev_grip, th["grasp_radius"], held)
     out.in_hand[:] = held
-    moving = np.array(engine.moving, np.bool_)
-    kernels.moving_run(speed, angular, moving, th["speed_on"], th["speed_off"], th["angular_on"],
+    kernels.moving_run(speed, angular, engine.moving, th["speed_on"], th["speed_off"], th["angular_on"],
                        th["angular_off"], out.moving)
-    acted = np.array(engine.acted, np.int64)
     acted_out = np.empty((n, H), np.int64)
-    kernels.acted_on_run(dist, approach, held, acted, th["acted_on_radius"],
+    kernels.acted_on_run(dist, approach, held, engine.acted, th["acted_on_radius"],
                          th["approach_speed"], th["acted_on_hold"], th["recede_speed"], acted_out)
     out.acted_on[:] = acted_out
-    if n:
-        engine.moving = [bool(v) for v in out.moving[-1]]
-        engine.acted = acted.tolist()
     out.both_moving[:] = out.moving.any(axis=1)
     # two hands: sub-assemblies change only at snap events, so walk runs between them
     keys, rows = [], []
