@@ -27,7 +27,12 @@ thresholds:
   # ObjectDistance (table 3): close when the held objects are nearer than alpha.
   alpha: 0.10             # m, between the nearest connectors (object centres when there are none)
   # Connect-flag (equations 1 and 2), when a recording has no `connectable` field.
-  epsilon_d: 0.02         # m between connector centres
+  # The shipped parts' holes are 12 mm deep (a node's and the plate's connector
+  # sits 12 mm inside its box), so a pin that only rests on the mate, or is
+  # being turned into line on it, keeps its connector at least 12 mm from the
+  # hole's; 13 mm is the pin entering the hole. Parts with other depths need
+  # their own value.
+  epsilon_d: 0.013        # m between connector centres
   epsilon_cos: 0.10       # d_forward + d_up
   # Collide-flag when a recording has no `contacts` field: boxes overlap or
   # are nearer than this.

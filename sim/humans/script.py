@@ -16,8 +16,8 @@ import math
 import numpy as np
 
 from ...reasoner.geometry import quat_multiply, quat_normalise, quat_rotate
-from ..poses import axis_angle, box_corners, compose, frame_quat, inverse, obb_overlap, relative, \
-    shortest_arc, yaw_quat
+from ..poses import axis_angle, box_corners, compose, frame_quat, inverse, minjerk, obb_overlap, \
+    relative, shortest_arc, yaw_quat
 from ..scene.snap import mated_pose
 from .timeline import Plan
 
@@ -149,7 +149,6 @@ def _push_in(plan: Plan, B: str, path: _Insertion):
     rng, gap = plan.rng, path.gap
     th0, th_res, lat0 = path.th0, path.th_res, path.lat0
     hand_of = path.hand_of
-    t_start = plan.t[B]
     st0 = path.s_touch(th0, lat0)
     k1 = (st0 + 0.025, th0, lat0)
     k2 = (st0 + gap, th0, lat0)
@@ -157,9 +156,13 @@ def _push_in(plan: Plan, B: str, path: _Insertion):
     lat2 = lat0 * 0.1
     s_end = float(rng.uniform(0.0015, 0.004))
     plan.move(B, *hand_of(*k1), plan.move_time(*plan.pose[B], *hand_of(*k1)), "PutSomethingSomewhere")
+    # the carry from the ready pose is one movement; the person starts aligning X
+    # once it is within a hand's width of Y's connector (drawn per join): before
+    # that X is carried, not yet approached to Y
+    t_homing = _homing_time(plan, B, path, float(rng.uniform(0.07, 0.11)))
     plan.move(B, *hand_of(*k2), plan.dur(0.35), "PutSomethingSomewhere")
     t_touch = plan.t[B]           # X's box now rests ``gap`` off Y's, turned th0 out of line
-    _both(plan, t_start, t_touch, "approaching")
+    _both(plan, t_homing, t_touch, "approaching")
     grid = np.linspace(0, 1, 13)
     sts = np.array([path.s_touch(th0 + (th_res - th0) * g, lat0 + (lat1 - lat0) * g) for g in grid])
 
@@ -177,6 +180,24 @@ def _push_in(plan: Plan, B: str, path: _Insertion):
     plan.move(B, *k4, plan.dur(0.45), "PutSomethingSomewhere")
     plan.hold(B, max(0.0, rng.normal(plan.person.grip_delay, 0.02)), "PutSomethingSomewhere")
     _both(plan, t_in_line, plan.t[B], "inserting")    # until the grip opens
+
+
+def _homing_time(plan: Plan, B: str, path: _Insertion, reach: float) -> float:
+    """When X, carried by hand ``B``'s last movement, first comes within ``reach`` of Y's connector.
+
+    Read off the script's own (noiseless) movement, sampled finely; the end of
+    the movement when it never does.
+    """
+    seg = plan.segs[B][-1]
+    tau = np.linspace(0.0, 1.0, 241)
+    hp, hq = seg.fn(minjerk(tau))
+    xrel = plan.offset[B][path.xo]
+    cpos = np.asarray(path.Cx[0], float)
+    for k in range(len(tau)):
+        xp_, xq_ = compose(hp[k], hq[k], *xrel)
+        if np.linalg.norm(xp_ + quat_rotate(xq_, cpos) - path.F[0]) < reach:
+            return seg.t0 + float(tau[k]) * (seg.t1 - seg.t0)
+    return seg.t1
 
 
 def _let_go(plan: Plan, A: str, B: str, path: _Insertion):

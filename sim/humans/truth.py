@@ -37,16 +37,21 @@ phase           label          from .. to (the script's own events)
 waiting         ``Idle``       the bringing hand holds X still, far from Y:
                                after grasping it on the table, after lifting
                                it to the ready pose
-approaching     ``Approach``   the move from the ready pose (17-22 cm out)
-                               until X rests on Y's box, turned 26-40 degrees
-                               out of line (its last pose before turning)
+approaching     ``Approach``   the carry from the ready pose (17-22 cm out),
+                               from when X comes within the person's aligning
+                               reach of Y's connector (7-11 cm, drawn per
+                               join) until X rests on Y's box, turned 26-40
+                               degrees out of line (its last pose before
+                               turning)
 turning         ``Revolve``    the turn of X into line (to 0.3-1.7 degrees),
                                X kept on Y's box; ends when the turn ends
 inserting       ``PinInHole``  from the end of the turn: the push in along the
                                connector axis and the wait for the grip
                                button, until the grip opens
-(none)          null           everything else: lifting X, one hand carrying,
-                               putting down, one hand working alone
+(none)          null           everything else: lifting X, carrying it from the
+                               ready pose while it is still out of aligning
+                               reach, one hand carrying, putting down, one
+                               hand working alone
 ==============  =============  ================================================
 
 Where the script's boundaries and an observer's may differ, the truth keeps

@@ -105,7 +105,8 @@ class PhysicsWorld:
             p, q = self.c.getBasePositionAndOrientation(b)
             self.state.pose[o] = (np.array(p), np.array(q))
 
-    def _collide(self, a_objs, b_objs, enable: bool):
+    def set_collisions(self, a_objs, b_objs, enable: bool):
+        """Switch collisions between every part of ``a_objs`` and every part of ``b_objs`` on or off."""
         for a in a_objs:
             for b in b_objs:
                 key = tuple(sorted((self.body[a], self.body[b])))
@@ -115,6 +116,14 @@ class PhysicsWorld:
                 elif not enable and key not in self._disabled:
                     self.c.setCollisionFilterPair(key[0], key[1], -1, -1, 0)
                     self._disabled.add(key)
+
+    def restore_collisions(self):
+        """Switch collisions back on between parts of different sub-assemblies (a snap's stay off)."""
+        for key in list(self._disabled):
+            a, b = self.id_of[key[0]], self.id_of[key[1]]
+            if self.state.root[a] != self.state.root[b]:
+                self.c.setCollisionFilterPair(key[0], key[1], -1, -1, 1)
+                self._disabled.discard(key)
 
     def _held_pair(self):
         o = [self.state.held.get(h) for h in self.hands]
@@ -158,7 +167,7 @@ class PhysicsWorld:
         v, w = c.getBaseVelocity(self.body[fo])
         for m in self.state.members(mo):
             c.resetBaseVelocity(self.body[m], v, w)
-        self._collide(self.state.members(mo), self.state.members(fo), False)
+        self.set_collisions(self.state.members(mo), self.state.members(fo), False)
         rp, rq = relative(*self.state.pose[fo], *self.state.pose[mo])
         cid = c.createConstraint(self.body[fo], -1, self.body[mo], -1, pybullet.JOINT_FIXED, [0, 0, 0],
                                  rp.tolist(), [0, 0, 0], rq.tolist(), [0, 0, 0, 1])
@@ -221,13 +230,9 @@ def play_physics(demo: Demo, client: BulletClient | None = None):
                 w.grasp(h, hp[i], hq[i])
         pair = w._held_pair()
         if pair:
-            w._collide(pair[0], pair[1], False)
+            w.set_collisions(pair[0], pair[1], False)
         else:                                 # re-enable what is no longer held by both hands
-            for key in list(w._disabled):
-                a, b = w.id_of[key[0]], w.id_of[key[1]]
-                if w.state.root[a] != w.state.root[b]:
-                    c.setCollisionFilterPair(key[0], key[1], -1, -1, 1)
-                    w._disabled.discard(key)
+            w.restore_collisions()
         prev = g.copy()
         objects = {}
         for o, (p, q) in w.state.pose.items():

@@ -20,8 +20,10 @@ The one arm does a two-hand activity (plans.yaml, top): the part the
 person held still (a join's reference) lies on the table, where the
 assembly ends; the arm holds the moved part, finds the reference where it
 lies, brings the moved part to a pre-insert pose ``BACK_OFF`` before the
-goal along the connector axis, pushes it in along that axis until the pair
-is connectable, and opens: the world's connector mechanism snaps them.
+goal along the connector axis, pushes it along that axis to the hole's face
+and on into the hole (the world opens the way once the connectors meet,
+:class:`~.world.RobotWorld`) until the pair is connectable, and opens: the
+world's connector mechanism snaps them.
 """
 from __future__ import annotations
 
@@ -42,7 +44,8 @@ BACK_OFF = 0.05      # m before the goal along the connector axis: the pre-inser
 GRASP_DZ = 0.003     # m: the TCP this far above the part's centre at the grasp
 SEEN_THROUGH = 0.01   # m more position tolerance for a part seen through its assembly
 FINGER_MARGIN = 0.012  # m: the fingers open this much wider than the part before a grasp (6 mm a side)
-TOUCH_GAP = 0.003    # m: the insert stops this far before the pin would touch the hole's face (the snap does the rest)
+TOUCH_GAP = 0.003    # m: the pre-insert path stops this far before the pin would touch the hole's face
+SEAT_GAP = 0.002     # m: the insert pushes the pin into its hole to this far short of seated (the snap does the rest)
 LOOK_POSE = ((0.40, 0.0, 1.25), top_down_quat(0.0))   # the arm out of the cameras' way
 AT_GOAL = (0.01, 10.0)  # m, degrees: a part "at its goal" (an assembly tips a few degrees onto its rods)
 
@@ -362,8 +365,13 @@ def align_connectors(ctx, step, limit):
 def insert(ctx, step, limit):
     if ctx.held != step.part:
         return False, f"not holding {step.part}"
-    _, at, _ = insert_poses(ctx, step)
-    r = ctx.arm.move_line(*tcp_for(at, ctx.grasp), _budget(limit), tool_speed=0.1)
+    goal, at, _ = insert_poses(ctx, step)
+    r = ctx.arm.move_line(*tcp_for(at, ctx.grasp), _budget(limit / 2), tool_speed=0.1)
+    if not r.ok:
+        return r.ok, r.reason
+    ax = _axis(ctx, step, goal)
+    seated = (goal[0] - ax * SEAT_GAP, goal[1])
+    r = ctx.arm.move_line(*tcp_for(seated, ctx.grasp), _budget(limit / 2), tool_speed=0.05)
     return r.ok, r.reason
 
 

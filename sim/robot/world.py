@@ -28,7 +28,7 @@ from typing import Callable
 import numpy as np
 
 from ..scene import Scene
-from ..scene.snap import HeldState, plan_snaps
+from ..scene.snap import HeldState, connectable_pairs, plan_snaps
 from ..thresholds import load_thresholds
 from ..world import PhysicsWorld, bullet_client
 from .arm import Arm
@@ -36,7 +36,10 @@ from .camera import Perception, table_cameras
 from .check import EndState
 from .perception import perturbed_poses
 
-__all__ = ["RobotWorld", "Robot", "start_poses", "trusted"]
+__all__ = ["RobotWorld", "Robot", "start_poses", "trusted", "HOLE_EVERY"]
+
+#: Every how many arm steps the world looks whether a held part's pin meets a hole.
+HOLE_EVERY = 4
 
 SETTLE_STEPS = 60
 EYE, TARGET = (-0.6, -0.9, 1.5), (0.15, 0.0, 0.8)     # the pictures' viewpoint
@@ -142,6 +145,8 @@ class RobotWorld:
                 fn()
         held = self.arm.held
         was, self._held = self._held, held
+        if held is not None and self._steps % HOLE_EVERY == 0:
+            self._open_holes(held)
         if was is None or held is not None:
             return
         part = self.world.id_of.get(was)
@@ -157,6 +162,24 @@ class RobotWorld:
                 w.apply_snap(s, {})
                 self.events.append({"type": "snap", "connectors": [s.moving, s.fixed],
                                     "t": round(self.arm.sim_time, 4)})
+
+    def _open_holes(self, body: int) -> None:
+        """The parts are boxes without holes: a held part's pin may go into a mate's hole once
+        their connectors' collision cubes meet, aligned (equation 2), as a VR engine lets a
+        held part through; collisions between the two sub-assemblies are off while they do."""
+        part = self.world.id_of.get(body)
+        if part is None:
+            return
+        w = self.world
+        with trusted(self.c):
+            w.read_poses()
+        mine = w.state.members(part)
+        others = [o for o in w.state.pose if w.state.root[o] != w.state.root[part]]
+        way_in = {**self.thr, "epsilon_d": float(self.thr["ccc_size"])}
+        pairs = connectable_pairs(w.state.pose, w.state.conns, mine, others, way_in)
+        w.restore_collisions()
+        for _, _, fixed in pairs:
+            w.set_collisions(mine, w.state.members(fixed.split(".")[0]), False)
 
     # ------------------------------------------------------------------ the judge
     def end_state(self) -> EndState:

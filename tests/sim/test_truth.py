@@ -102,7 +102,7 @@ def test_hand_take_and_idle_are_still_carrying_moves_with_the_grip_closed(script
             elif lab == "Idle":
                 assert not grip[h][i0:i1].any() and v.max() < 1e-6
             elif lab == "PutSomethingSomewhere":
-                assert grip[h][i0:i1].all() and v.max() > 0.05
+                assert grip[h][i0:i1].all() and v.max() > 0.01     # moves (a short carry can be slow)
 
 
 def _both_runs(demo, truth):
@@ -126,13 +126,19 @@ def test_both_labels_are_the_join_scripts_phases_in_order(scripted):
 def test_idle_both_holds_still_approach_moves_in_to_where_the_turn_starts(scripted):
     demo, t, truth, pose, grip = scripted
     B, runs = _both_runs(demo, truth)
+    both = [x["both"] for x in truth]
     for k, (lab, i0, i1) in enumerate(runs):
         if lab == "Idle":
             assert _speed(pose[B], i0, i1).max() < 1e-6
         if lab == "Approach":
             assert runs[k + 1][0] == "Revolve" and runs[k + 1][1] == i1
             d = np.linalg.norm(pose[B][0][i0:i1] - pose[B][0][i1 - 1], axis=1)
-            assert d[0] > 0.1 and np.all(np.diff(d) <= 1e-9)    # from the ready pose, always closer
+            # the carry from the ready pose (17-22 cm out) is no two-hand activity until
+            # the part is within aligning reach (7-11 cm): then the hand, already moving,
+            # is some centimetres from the touching pose, and always closer
+            assert runs[k - 1][0] == "Idle" and both[i0 - 1] is None
+            assert _speed(pose[B], i0 - 2, i0).min() > 0.01
+            assert 0.03 < d[0] < 0.13 and np.all(np.diff(d) <= 1e-9)
             assert _speed(pose[B], i0, i1).max() > 0.1
 
 

@@ -23,7 +23,9 @@ def test_physics_snaps_and_sane(scene, person, seed):
     for f in frames:
         for o, v in f["objects"].items():
             low = box_corners(v["pos"], v["quat"], half[o])[:, 2].min()
-            assert low > sc.table.top - 0.004, (o, f["t"])          # nothing sinks into the table
+            # nothing sinks into the table: PyBullet's soft contacts let a part dropped
+            # from 2 cm (a truss that rests tipped on its rods) dent it 5 mm for a frame
+            assert low > sc.table.top - 0.006, (o, f["t"])
             assert abs(v["pos"][0]) < 0.7 and abs(v["pos"][1]) < 0.5 and v["pos"][2] < 1.6
 
 
