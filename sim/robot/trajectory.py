@@ -73,7 +73,7 @@ def joint_trajectory(q0, q1, dt: float, qd_max=QD_MAX, qdd_max=QDD_MAX,
     dq = np.abs(q1 - q0)
     T = max(min_duration, float(np.max(PEAK_V * dq / qd_max)),
             float(np.max(np.sqrt(PEAK_A * dq / qdd_max))))
-    T = math.ceil(T / dt - 1e-9) * dt if T > 0 else dt
+    T = max(1, math.ceil(T / dt - 1e-9)) * dt     # a whole number of steps, at least one
     t = _steps(T, dt)
     s = _quintic(t / T)
     return Trajectory(t, q0 + (q1 - q0) * s[:, None])
@@ -137,7 +137,7 @@ def path_trajectory(path, dt: float, qd_max=QD_MAX, qdd_max=QDD_MAX, length: flo
     slope = np.max(np.abs(np.diff(path, axis=0)), axis=0) * m          # max |dq/ds| per joint
     T = max(min_duration, float(np.max(PEAK_V * slope / qd_max)),
             float(np.max(np.sqrt(PEAK_A * slope / qdd_max))), PEAK_V * length / tool_speed)
-    T = math.ceil(T / dt - 1e-9) * dt if T > 0 else dt
+    T = max(1, math.ceil(T / dt - 1e-9)) * dt     # a whole number of steps, at least one
     t = _steps(T, dt)
     x = _quintic(t / T) * m
     i = np.minimum(np.floor(x).astype(int), m - 1)
