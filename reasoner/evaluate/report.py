@@ -3,7 +3,9 @@
 :func:`evaluate_channels` combines the channels ("left", "right", "both") of
 a recording, or of several laid end to end: one frame-level
 :class:`~.confusion.Confusion` over all channels, and segment scores
-(:mod:`.segments_metrics`) per channel and overall, as text or JSON.
+(:mod:`.segments_metrics`) per channel and overall, and the offsets of the
+predicted boundaries from the truth's per activity (:mod:`.boundaries`), as
+text or JSON.
 """
 from __future__ import annotations
 
@@ -13,8 +15,9 @@ from typing import Mapping, NamedTuple, Sequence
 import numpy as np
 
 from ..rules import Rules
+from .boundaries import BOUNDARY_BAR, BOUNDARY_WINDOW, BoundaryScores, boundary_scores, boundary_verdict
 from .confusion import Confusion, confusion
-from .labels import display_name, text_table
+from .labels import display_name, packaged_rules, text_table
 from .segments_metrics import edit_score, f1_counts, f1_percent, segments_of
 
 __all__ = ["CHANNELS", "OVERLAPS", "TABLE_5", "SegmentScores", "NoActivityScores", "Report", "evaluate_channels"]
@@ -92,6 +95,10 @@ class Report:
         Anything the caller should know (e.g. a channel only on one side).
     order : tuple of str
         The classes :meth:`macro` averages over (:data:`TABLE_5`).
+    boundaries : tuple of BoundaryScores
+        Per activity and channel kind ("hand", "both"), in the rules'
+        report order: how far the predicted starts and ends lie from the
+        truth's (:func:`~.boundaries.boundary_scores`, per recording, pooled).
     """
     confusion: Confusion
     frames: dict
@@ -100,6 +107,12 @@ class Report:
     overall: SegmentScores
     notes: list = field(default_factory=list)
     order: tuple = TABLE_5
+    boundaries: tuple = ()
+
+    def boundary_verdict(self) -> tuple[bool, list[str]]:
+        """Issue 10's bar: ``(met, failing)``, every activity's median absolute
+        boundary offset within :data:`~.boundaries.BOUNDARY_BAR` frames."""
+        return boundary_verdict(self.boundaries, BOUNDARY_BAR)
 
     def no_activity(self) -> NoActivityScores:
         """"No activity" as a class: the frames left out (none in truth and
@@ -166,9 +179,32 @@ class Report:
         rows = [srow(ch, s) for ch, s in self.segments.items()]
         rows.append(srow("overall", self.overall))
         out += text_table(header, rows)
+        out += self._boundary_lines()
         if self.notes:
             out += [""] + [f"Note: {n}" for n in self.notes]
         return "\n".join(out)
+
+    def _boundary_lines(self) -> list[str]:
+        """The boundary table and the bar's verdict (nothing when no activity has a boundary)."""
+        if not self.boundaries:
+            return []
+        window = self.boundaries[0].window
+
+        def cell(x):
+            return "-" if x is None else f"{x:.1f}"
+        rows = [[display_name(b.activity), b.channel, str(b.truth), str(b.matched), str(b.predicted),
+                 cell(b.median_abs), cell(b.median), cell(b.median_start), cell(b.median_end),
+                 cell(b.p90_abs), ("yes" if b.within() else "no") if b.truth else "-"]
+                for b in self.boundaries]
+        met, failing = self.boundary_verdict()
+        return (["", f"Boundaries (offset in frames from each true start or end of an activity to the "
+                     f"nearest predicted one of the same activity and side within {window} frames,",
+                 "per recording; negative: early; medians and P90 over the matched, Start and End "
+                 "the median of each side)"]
+                + text_table(["Activity", "Channel", "True", "Matched", "Pred.", "Median |off|",
+                              "Median", "Start", "End", "P90 |off|", f"<= {BOUNDARY_BAR:g}"], rows, left=2)
+                + [f"Boundaries within {BOUNDARY_BAR:g} frames of the truth's at the median: "
+                   + ("met" if met else "not met: " + ", ".join(failing))])
 
     def to_dict(self) -> dict:
         """JSON-safe form of the report."""
@@ -182,6 +218,10 @@ class Report:
             "no_activity": self.no_activity()._asdict(),
             "macro": dict(zip(("precision", "recall", "classes"),
                               (lambda p, r, c: (p, r, list(c)))(*self.macro()))),
+            "boundaries": [b.to_dict() for b in self.boundaries],
+            "boundary_bar": dict(zip(("frames", "window", "met", "failing"),
+                                     (BOUNDARY_BAR, self.boundaries[0].window if self.boundaries
+                                      else BOUNDARY_WINDOW, *self.boundary_verdict()))),
         }
 
 
@@ -198,13 +238,18 @@ def _summed(parts: list[SegmentScores], no_edit: float | None) -> SegmentScores:
         counts=counts)
 
 
+def _cuts(n: int, starts: Sequence[int]) -> list[int]:
+    """``0``, the recordings' first frames inside ``0..n``, and ``n``."""
+    return [0] + [c for c in sorted(set(starts)) if 0 < c < n] + [n]
+
+
 def _segment_scores(truth: Sequence, pred: Sequence, starts: Sequence[int] = ()) -> SegmentScores:
     """Scores of one channel; ``starts`` are frames where another recording begins.
 
     Each recording is scored on its own (a segment never runs from one file
     into the next): counts add up, Edit is the mean over the recordings.
     """
-    cuts = [0] + [c for c in sorted(set(starts)) if 0 < c < len(truth)] + [len(truth)]
+    cuts = _cuts(len(truth), starts)
     if len(cuts) > 2:
         parts = [_segment_scores(truth[a:b], pred[a:b]) for a, b in zip(cuts[:-1], cuts[1:])]
         return _summed(parts, no_edit=100.0)
@@ -222,7 +267,8 @@ def evaluate_channels(truth: Mapping[str, Sequence[str | None]],
                       aliases: Mapping[str, str] | None = None, *,
                       labels: Sequence[str | None] | None = None,
                       rules: Rules | None = None,
-                      starts: Sequence[int] = ()) -> Report:
+                      starts: Sequence[int] = (),
+                      window: int = BOUNDARY_WINDOW) -> Report:
     """Score predicted frame labels of several channels against the truth.
 
     Parameters
@@ -239,14 +285,18 @@ def evaluate_channels(truth: Mapping[str, Sequence[str | None]],
         classes; by default the packaged rules).
     starts : sequence of int, optional
         Frame indices where the next of several concatenated recordings
-        begins: segment scores are computed per recording.
+        begins: segment scores and boundaries are computed per recording.
+    window : int, optional
+        How many frames from a true boundary a predicted one is looked for
+        (:func:`~.boundaries.boundary_scores`).
 
     Returns
     -------
     Report
         One confusion over the frames of all channels, leaving out frames
         where truth and prediction are both ``None`` (counted in
-        :attr:`Report.left_out`); segment scores per channel and overall.
+        :attr:`Report.left_out`); segment scores per channel and overall;
+        boundary offsets per activity and channel kind.
 
     Raises
     ------
@@ -269,6 +319,7 @@ def evaluate_channels(truth: Mapping[str, Sequence[str | None]],
     all_t: list = []
     all_p: list = []
     frames, left_out, segs = {}, {}, {}
+    parts = []                                   # (channel, truth, pred) of each recording
     for ch in channels:
         t = truth.get(ch)
         p = pred.get(ch)
@@ -289,7 +340,11 @@ def evaluate_channels(truth: Mapping[str, Sequence[str | None]],
         all_t += [t[i] for i in keep]
         all_p += [p[i] for i in keep]
         segs[ch] = _segment_scores(t, p, starts)
+        cuts = _cuts(len(t), starts)
+        parts += [(ch, t[a:b], p[a:b]) for a, b in zip(cuts[:-1], cuts[1:])]
 
     overall = _summed(list(segs.values()), no_edit=None)
+    order = (packaged_rules() if rules is None else rules).report_order
     return Report(confusion(all_t, all_p, labels, rules=rules),
-                  frames, left_out, segs, overall, notes)
+                  frames, left_out, segs, overall, notes,
+                  boundaries=tuple(boundary_scores(parts, order, window)))
