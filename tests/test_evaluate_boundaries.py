@@ -65,6 +65,7 @@ def test_missed_boundary_is_counted_not_given_a_number():
     pred = run_of(200, ("Reach", 11, 21))
     s = only(boundary_scores([("left", truth, pred)]), "Reach")
     assert (s.truth, s.matched, s.missed) == (4, 2, 2)
+    assert (s.truth_start, s.matched_start, s.truth_end, s.matched_end) == (2, 1, 2, 1)
     assert (s.median, s.median_abs, s.p90_abs) == (1.0, 1.0, 1.0)
     # nothing matched at all: no median, and the bar is not met
     s = only(boundary_scores([("left", truth, run_of(200))]), "Reach")
@@ -136,6 +137,7 @@ def test_two_recordings_laid_end_to_end_are_scored_apart():
     assert (take.truth, take.matched, take.predicted, take.spurious) == (3, 3, 4, 1)
     assert (take.median, take.median_abs) == (-2.0, 2.0)
     assert take.median_start == -2.0 and take.median_end == 1.0
+    assert (take.truth_start, take.matched_start, take.truth_end, take.matched_end) == (1, 1, 2, 2)
     assert only(apart.boundaries, "Reach").truth == 1           # its start in A only
     together = evaluate_channels(truth, pred)
     assert only(together.boundaries, "Reach").truth == 2        # the join counted as an end
@@ -164,6 +166,7 @@ def test_report_text_and_json_carry_the_boundary_table():
     take, approach = lines[head + 1].split(), lines[head + 2].split()
     # Take: start -4, end 0 -> median -2, |median| 2; Approach +1, +1
     assert take[:7] == ["Take", "hand", "2", "2", "2", "2.0", "-2.0"] and take[-1] == "yes"
+    assert take[7:11] == ["-4.0", "(1/1)", "0.0", "(1/1)"]             # start, end: median (matched/true)
     assert approach[:2] == ["Approach", "both"] and approach[-1] == "yes"
     assert f"within {BOUNDARY_WINDOW} frames" in text
     assert "Boundaries within 3 frames of the truth's at the median: met" in text
@@ -171,6 +174,7 @@ def test_report_text_and_json_carry_the_boundary_table():
     rows = {(b["activity"], b["channel"]): b for b in d["boundaries"]}
     assert rows[("Take", "hand")]["median"] == -2.0 and rows[("Take", "hand")]["median_start"] == -4.0
     assert rows[("Take", "hand")]["within_bar"] is True and rows[("Take", "hand")]["missed"] == 0
+    assert rows[("Take", "hand")]["matched_start"] == 1 and rows[("Take", "hand")]["truth_end"] == 1
     assert d["boundary_bar"] == {"frames": BOUNDARY_BAR, "window": BOUNDARY_WINDOW,
                                  "met": True, "failing": []}
     worse = evaluate_channels(truth, {"left": run_of(40, ("Take", 2, 20)), "both": pred["both"]})

@@ -166,6 +166,8 @@ class BoundaryScores:
         matched boundaries; ``None`` when none matched.
     median_start, median_end : float or None
         Median signed offset of the matched starts, and of the matched ends.
+    truth_start, matched_start, truth_end, matched_end : int
+        ``truth`` and ``matched`` of the starts alone, and of the ends.
     window : int
         The search window in frames.
     """
@@ -180,6 +182,10 @@ class BoundaryScores:
     p90_abs: float | None
     median_start: float | None
     median_end: float | None
+    truth_start: int = 0
+    matched_start: int = 0
+    truth_end: int = 0
+    matched_end: int = 0
     window: int = BOUNDARY_WINDOW
 
     @property
@@ -197,7 +203,9 @@ class BoundaryScores:
                 "matched": self.matched, "missed": self.missed, "predicted": self.predicted,
                 "spurious": self.spurious, "median_abs": self.median_abs, "median": self.median,
                 "p90_abs": self.p90_abs, "median_start": self.median_start,
-                "median_end": self.median_end, "window": self.window, "within_bar": self.within()}
+                "median_end": self.median_end, "truth_start": self.truth_start,
+                "matched_start": self.matched_start, "truth_end": self.truth_end,
+                "matched_end": self.matched_end, "window": self.window, "within_bar": self.within()}
 
 
 def _median(x: np.ndarray) -> float | None:
@@ -250,6 +258,7 @@ def boundary_scores(parts: Iterable[tuple[str, Sequence, Sequence]],
                                                        kinds.get(k[1], 2), k[1])):
         sides, n_pred, spurious = pooled[(label, kind)]
         by_side = {s: np.concatenate(v) if v else np.zeros(0) for s, v in sides.items()}
+        hits = {s: o[~np.isnan(o)] for s, o in by_side.items()}
         every = np.concatenate([by_side[s] for s in SIDES])
         hit = every[~np.isnan(every)]
         out.append(BoundaryScores(
@@ -257,9 +266,9 @@ def boundary_scores(parts: Iterable[tuple[str, Sequence, Sequence]],
             predicted=n_pred, spurious=spurious,
             median_abs=_median(np.abs(hit)), median=_median(hit),
             p90_abs=float(np.percentile(np.abs(hit), 90)) if len(hit) else None,
-            median_start=_median(by_side["start"][~np.isnan(by_side["start"])]),
-            median_end=_median(by_side["end"][~np.isnan(by_side["end"])]),
-            window=window))
+            median_start=_median(hits["start"]), median_end=_median(hits["end"]),
+            truth_start=len(by_side["start"]), matched_start=len(hits["start"]),
+            truth_end=len(by_side["end"]), matched_end=len(hits["end"]), window=window))
     return out
 
 
