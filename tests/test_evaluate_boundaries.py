@@ -165,8 +165,9 @@ def test_report_text_and_json_carry_the_boundary_table():
     (head,) = [i for i, ln in enumerate(lines) if ln.startswith("Activity") and "Matched" in ln]
     take, approach = lines[head + 1].split(), lines[head + 2].split()
     # Take: start -4, end 0 -> median -2, |median| 2; Approach +1, +1
-    assert take[:7] == ["Take", "hand", "2", "2", "2", "2.0", "-2.0"] and take[-1] == "yes"
-    assert take[7:11] == ["-4.0", "(1/1)", "0.0", "(1/1)"]             # start, end: median (matched/true)
+    # columns: bar |off| (over all), |off| and signed median (over the matched)
+    assert take[:8] == ["Take", "hand", "2", "2", "2", "2.0", "2.0", "-2.0"] and take[-1] == "yes"
+    assert take[8:12] == ["-4.0", "(1/1)", "0.0", "(1/1)"]             # start, end: median (matched/true)
     assert approach[:2] == ["Approach", "both"] and approach[-1] == "yes"
     assert f"within {BOUNDARY_WINDOW} frames" in text
     assert "Boundaries within 3 frames of the truth's at the median: met" in text
@@ -211,3 +212,17 @@ def test_evaluate_command_prints_and_writes_the_boundaries(capsys):
         if b["matched"]:
             assert 0 <= b["median_abs"] <= b["p90_abs"] <= BOUNDARY_WINDOW
     assert d["boundary_bar"]["met"] == (not d["boundary_bar"]["failing"])
+
+
+def test_the_bar_counts_missed_boundaries_as_beyond_the_window():
+    # three Reaches: one matched exactly, two missed; the matched one alone would pass
+    truth = run_of(400, ("Reach", 10, 20), ("Reach", 100, 110), ("Reach", 200, 210))
+    pred = run_of(400, ("Reach", 10, 20))
+    s = only(boundary_scores([("left", truth, pred)]), "Reach")
+    assert (s.truth, s.matched, s.median_abs) == (6, 2, 0.0)
+    assert s.median_abs_all is None and not s.within()
+    # two of three matched within 2 frames: the median over all six is 2
+    pred = run_of(400, ("Reach", 10, 20), ("Reach", 102, 112))
+    s = only(boundary_scores([("left", truth, pred)]), "Reach")
+    assert (s.matched, s.median_abs_all) == (4, 2.0) and s.within()
+    assert s.to_dict()["median_abs_all"] == 2.0

@@ -170,6 +170,10 @@ class BoundaryScores:
         ``truth`` and ``matched`` of the starts alone, and of the ends.
     window : int
         The search window in frames.
+    median_abs_all : float or None
+        Median absolute offset over every true boundary, a missed one
+        counting as beyond the window: what the bar judges (``None`` when
+        half or more are missed, or there are none).
     """
     activity: str
     channel: str
@@ -187,6 +191,7 @@ class BoundaryScores:
     truth_end: int = 0
     matched_end: int = 0
     window: int = BOUNDARY_WINDOW
+    median_abs_all: float | None = None
 
     @property
     def missed(self) -> int:
@@ -194,8 +199,10 @@ class BoundaryScores:
         return self.truth - self.matched
 
     def within(self, bar: float = BOUNDARY_BAR) -> bool:
-        """Whether the median absolute offset is within `bar` frames (False when nothing matched)."""
-        return self.median_abs is not None and self.median_abs <= bar
+        """Whether the median absolute offset over every true boundary (a missed one counting
+        as beyond the window) is within `bar` frames: more than half of them are matched
+        within `bar`."""
+        return self.median_abs_all is not None and self.median_abs_all <= bar
 
     def to_dict(self) -> dict:
         """JSON-safe form, with ``missed`` and ``within_bar`` (against :data:`BOUNDARY_BAR`)."""
@@ -205,11 +212,18 @@ class BoundaryScores:
                 "p90_abs": self.p90_abs, "median_start": self.median_start,
                 "median_end": self.median_end, "truth_start": self.truth_start,
                 "matched_start": self.matched_start, "truth_end": self.truth_end,
-                "matched_end": self.matched_end, "window": self.window, "within_bar": self.within()}
+                "matched_end": self.matched_end, "window": self.window,
+                "median_abs_all": self.median_abs_all, "within_bar": self.within()}
 
 
 def _median(x: np.ndarray) -> float | None:
     return float(np.median(x)) if len(x) else None
+
+
+def _median_all(offsets: np.ndarray) -> float | None:
+    """Median absolute offset, a missed boundary (NaN) counting as infinitely far; None when that is."""
+    m = _median(np.where(np.isnan(offsets), np.inf, np.abs(offsets)))
+    return None if m is None or not np.isfinite(m) else m
 
 
 def boundary_scores(parts: Iterable[tuple[str, Sequence, Sequence]],
@@ -268,7 +282,8 @@ def boundary_scores(parts: Iterable[tuple[str, Sequence, Sequence]],
             p90_abs=float(np.percentile(np.abs(hit), 90)) if len(hit) else None,
             median_start=_median(hits["start"]), median_end=_median(hits["end"]),
             truth_start=len(by_side["start"]), matched_start=len(hits["start"]),
-            truth_end=len(by_side["end"]), matched_end=len(hits["end"]), window=window))
+            truth_end=len(by_side["end"]), matched_end=len(hits["end"]), window=window,
+            median_abs_all=_median_all(every)))
     return out
 
 
@@ -278,7 +293,9 @@ def boundary_verdict(scores: Iterable[BoundaryScores], bar: float = BOUNDARY_BAR
     Returns
     -------
     met : bool
-        Every such activity's median absolute offset is within `bar` frames.
+        Every such activity's median absolute offset over all its true
+        boundaries (missed ones counting as beyond the window) is within
+        `bar` frames.
     failing : list of str
         ``"activity (channel)"`` of each that is not (none matched counts as not).
 

@@ -196,6 +196,7 @@ class Report:
         def side(median, matched, truth):
             return f"{cell(median)} ({matched}/{truth})"
         rows = [[display_name(b.activity), b.channel, str(b.truth), str(b.matched), str(b.predicted),
+                 cell(b.median_abs_all) if b.median_abs_all is not None else "missed",
                  cell(b.median_abs), cell(b.median), side(b.median_start, b.matched_start, b.truth_start),
                  side(b.median_end, b.matched_end, b.truth_end),
                  cell(b.p90_abs), ("yes" if b.within() else "no") if b.truth else "-"]
@@ -203,9 +204,11 @@ class Report:
         met, failing = self.boundary_verdict()
         return (["", f"Boundaries (offset in frames from each true start or end of an activity to the "
                      f"nearest predicted one of the same activity and side within {window} frames,",
-                 "per recording; negative: early; medians and P90 over the matched; Start and End: "
-                 "the median of each side (matched/true))"]
-                + text_table(["Activity", "Channel", "True", "Matched", "Pred.", "Median |off|",
+                 "per recording; negative: early; Bar |off|: the median over every true boundary, "
+                 "a missed one counting as beyond the window;",
+                 "the other medians and P90 over the matched; Start and End: the median of each side "
+                 "(matched/true))"]
+                + text_table(["Activity", "Channel", "True", "Matched", "Pred.", "Bar |off|", "Median |off|",
                               "Median", "Start", "End", "P90 |off|", f"<= {BOUNDARY_BAR:g}"], rows, left=2)
                 + [f"Boundaries within {BOUNDARY_BAR:g} frames of the truth's at the median: "
                    + ("met" if met else "not met: " + ", ".join(failing))])
