@@ -5,7 +5,8 @@ it have completed its speed windows; the kernels run each rule's one-frame
 step frame after frame over the chunk (:mod:`.kernels`), and the two-hand
 attributes are the streaming form's :meth:`~.pairs.PairStage.fill` run over
 the chunk's frames grouped by the pair held (sub-assemblies change only at
-snap events, so the chunk is walked in the runs between them).
+snap events and releases, :mod:`.joins`, so the chunk is walked in the runs
+between them).
 """
 from __future__ import annotations
 
@@ -73,8 +74,8 @@ def compute_attributes(header: Header, chunks, thresholds: dict,
     """Attributes of every frame of ``chunks`` (an iterable of :class:`Chunk`).
 
     Yields one :class:`Attributes` per input chunk, each once the following
-    frames have completed its speed windows. Pass ``engine`` to read the snap
-    events seen (``engine.snaps``) afterwards.
+    frames have completed its speed windows. Pass ``engine`` to read the snaps
+    (``engine.snaps``, given or derived) afterwards.
     """
     engine = engine or AttributeEngine(header, thresholds)
     half_w = engine.th["speed_window"] / 2.0
@@ -131,14 +132,21 @@ def batch_chunk(engine: AttributeEngine, tl: HandTimeline, c: Chunk, half_w: flo
                          th["approach_speed"], th["acted_on_hold"], th["recede_speed"], acted_out)
     out.acted_on[:] = acted_out
     out.both_moving[:] = out.moving.any(axis=1)
-    # two hands: sub-assemblies change only at snap events, so walk runs between them
+    # releases: a grip closed on a part in the frame before, open now (the first frame's
+    # "before" is the previous chunk's last)
+    closed = out.closed
+    prev_closed = np.concatenate([np.array(engine.before[0], bool).reshape(1, H), closed[:-1]])
+    prev_held = np.concatenate([np.array(engine.before[1], np.int64).reshape(1, H), held[:-1]])
+    released = prev_closed & ~closed & (prev_held >= 0)
+    # two hands: sub-assemblies change only at snap events and releases, so walk runs between them
     keys, rows = [], []
-    event_frames = [k for k in range(n) if c.events[k]]
-    bounds = [0] + [k + 1 for k in event_frames] + [n]
+    change = sorted(set(np.flatnonzero(released.any(axis=1)).tolist())
+                    | {k for k in range(n) if c.events[k]})
+    bounds = [0] + [k + 1 for k in change] + [n]
     held_l = held.tolist()
     for s, e in zip(bounds[:-1], bounds[1:]):
-        if s > 0 and c.events[s - 1]:
-            engine.apply_events(t[s - 1], engine.frame_index + s - 1, c.events[s - 1])
+        if s > 0:
+            _frame_done(engine, c, s - 1, released[s - 1], prev_held[s - 1])
         if H == 2 and e > s:
             both = (held[s:e, 0] >= 0) & (held[s:e, 1] >= 0)
             for k in (np.flatnonzero(both) + s).tolist():
@@ -148,5 +156,17 @@ def batch_chunk(engine: AttributeEngine, tl: HandTimeline, c: Chunk, half_w: flo
                     rows.append(k)
     if rows:
         engine.pairs.fill_rows(out, rows, keys, c.obj_pos, A, c.contacts, c.connectable)
+    engine.before = (tuple(c.grip[-1].tolist()), tuple(held_l[-1]), c.obj_pos[-1].copy(),
+                     c.obj_quat[-1].copy(), c.connectable[-1])
     engine.frame_index += n
     return out
+
+
+def _frame_done(engine: AttributeEngine, c: Chunk, k: int, released, prev_held):
+    """:meth:`.engine.AttributeEngine.frame_done` for frame ``k`` of chunk ``c``."""
+    rel = [(h, int(prev_held[h])) for h in np.flatnonzero(released).tolist()]
+    if k > 0:
+        pos, quat, conn = c.obj_pos[k - 1], c.obj_quat[k - 1], c.connectable[k - 1]
+    else:
+        pos, quat, conn = engine.before[2:]
+    engine.frame_done(c.t[k], engine.frame_index + k, c.events[k], rel, pos, quat, conn)

@@ -1,7 +1,8 @@
 """State carried from frame to frame, shared by the batch and streaming attribute forms.
 
 The per-recording constants (box half extents, connectors by object), the
-sub-assemblies joined by snap events, the held objects derived from grips
+sub-assemblies joined by snaps (given by snap events, or derived from the
+connector mechanism, :mod:`.joins`), the held objects derived from grips
 and, for the batch form, the hysteresis of Moving and the object each hand
 acts on: arrays the kernels update in place.
 """
@@ -10,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..records import Header
+from .joins import JoinDeriver
 from .pairs import PairStage
 
 __all__ = ["AttributeEngine", "Geometry", "Assemblies"]
@@ -98,10 +100,20 @@ class AttributeEngine:
     Holds the held objects derived from grips (when a recording has no
     ``held``; arrays the kernels update in place), the sub-assemblies joined
     by snaps, the two-hand stage (``pairs``, a :class:`~.pairs.PairStage`),
-    the snap events seen so far (``snaps``: dicts with ``t``, ``frame`` and
-    ``connectors``), and for the batch form the hysteresis state of Moving
-    and the object each hand acts on (the streaming form keeps those two in
-    its own arrays, next to its other per-frame state).
+    the snaps so far (``snaps``: dicts with ``t``, ``frame``,
+    ``connectors`` and ``derived``), and for the batch form the hysteresis
+    state of Moving and the object each hand acts on (the streaming form
+    keeps those two in its own arrays, next to its other per-frame state).
+
+    Snaps are given or derived, never mixed. A recording's ``snap`` events
+    are used as they are (``derived`` false). Until the first of them, each
+    release is asked whether it snaps by the connector mechanism
+    (:mod:`.joins`; ``derived`` true): so a recording that logs no snaps
+    still has its joins. When a snap event comes after joins were derived,
+    those are withdrawn (moved to ``withdrawn``, the sub-assemblies rebuilt
+    from the given snaps alone) and no join is derived any more; the
+    attributes of the frames before stay as they were computed (the online
+    recogniser has given them out already).
     """
 
     def __init__(self, header: Header, thresholds: dict):
@@ -118,19 +130,61 @@ class AttributeEngine:
         self.asm = Assemblies(len(header.objects))
         self.pairs = PairStage(self.geo, self.th, self.asm, H)
         self.snaps: list[dict] = []
+        self.withdrawn: list[dict] = []
+        self.given_snaps = False          # a snap event has been seen: derive no more
+        self.joins = JoinDeriver(header, self.th)
+        # the frame before, for releases: grip, held, object poses, connectable
+        self.before = ((0,) * H, (-1,) * H, None, None, None)
         self.frame_index = 0
+
+    @property
+    def derived_snaps(self) -> int:
+        """How many of the snaps were derived from the connector mechanism."""
+        return sum(1 for s in self.snaps if s["derived"])
+
+    def frame_done(self, t, frame, events, released, obj_pos, obj_quat, connectable):
+        """A frame's attributes are computed: its joins and events change the sub-assemblies.
+
+        ``released`` are the (hand, part) pairs this frame lets go of
+        (:func:`.joins.releases`); obj_pos, obj_quat and connectable are the
+        frame before's (where the hands still held the parts). A frame with
+        a snap event applies its events only; otherwise each release may
+        snap (while no snap event has been seen), then the events apply.
+        """
+        if released and not self.given_snaps and not any(ev.get("type") == "snap" for ev in events):
+            for _, part in released:
+                self._derive(t, frame, part, obj_pos, obj_quat, connectable)
+        if events:
+            self.apply_events(t, frame, events)
+
+    def _derive(self, t, frame, part, obj_pos, obj_quat, connectable):
+        pair = self.joins.snap_for(self.asm.members(part), obj_pos, obj_quat, connectable)
+        if pair is None:
+            return
+        a, b = pair
+        self.asm.join(int(self.joins.owner[a]), int(self.joins.owner[b]))
+        self.pairs.assemblies_changed()
+        self.snaps.append({"t": float(t), "frame": int(frame),
+                           "connectors": [self.joins.names[a], self.joins.names[b]], "derived": True})
 
     def apply_events(self, t, frame, events):
         """Apply one frame's events: a snap joins two sub-assemblies, a reset parts them all."""
         for ev in events:
             kind = ev.get("type")
             if kind == "snap":
+                if not self.given_snaps:
+                    self.given_snaps = True
+                    if self.snaps:            # derived before the first given one: withdrawn
+                        self.withdrawn, self.snaps = self.snaps, []
+                        self.asm.reset()
+                        self.pairs.assemblies_changed()
                 cs = ev.get("connectors") or []
                 idx = [self.geo.conn_index.get(c) for c in cs]
                 if len(idx) == 2 and None not in idx:
                     self.asm.join(idx[0][0], idx[1][0])
                     self.pairs.assemblies_changed()
-                self.snaps.append({"t": float(t), "frame": int(frame), "connectors": list(cs)})
+                self.snaps.append({"t": float(t), "frame": int(frame), "connectors": list(cs),
+                                   "derived": False})
             elif kind == "reset":
                 self.asm.reset()
                 self.pairs.assemblies_changed()

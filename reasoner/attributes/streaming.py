@@ -16,6 +16,7 @@ from ..records import Header
 from . import kernels, speeds
 from .engine import AttributeEngine
 from .frames import FrameAttributes, FrameInput
+from .joins import releases
 
 __all__ = ["StreamingAttributes"]
 
@@ -149,8 +150,13 @@ class StreamingAttributes:
         pk = e.pairs.key(held)
         if pk is not None:
             self._pair(fa, pk, f, A)
-        if f.events:
-            e.apply_events(t, e.frame_index, f.events)
+        pg, ph, bpos, bquat, bconn = e.before
+        released = releases(pg, ph, f.grip) if any(pg) else ()
+        if released or f.events:
+            e.frame_done(t, e.frame_index, f.events, released, bpos, bquat, bconn)
+        keep = any(g and h >= 0 for g, h in zip(f.grip, held))     # a release may come next
+        e.before = (f.grip, held, np.array(f.obj_pos) if keep else None,
+                    np.array(q) if keep else None, f.connectable)
         e.frame_index += 1
         return fa
 
