@@ -15,7 +15,8 @@ __all__ = ["report_lines", "timeline_table", "segments_document", "write_json"]
 
 
 def report_lines(res) -> list[str]:
-    """How much of the recording was read: frames labelled, skipped (with reasons), truncation, unknown fields."""
+    """How much of the recording was read: frames labelled, skipped (with reasons), truncation,
+    joins derived where it logs no snap events, unknown fields."""
     rep = res.report
     lines = [f"{res.source}: {rep.frames:,} frames labelled"
              + (f", {len(rep.skipped)} skipped" if rep.skipped else "")
@@ -24,6 +25,10 @@ def report_lines(res) -> list[str]:
         lines.append(f"  skipped line {s.line}: {s.reason}")
     if len(rep.skipped) > 10:
         lines.append(f"  ... and {len(rep.skipped) - 10} more skipped frames")
+    derived = sum(1 for s in getattr(res, "snaps", ()) if s.get("derived"))
+    if derived:
+        lines.append(f"  {derived} join{'' if derived == 1 else 's'} derived from the connector mechanism: "
+                     "the recording has no snap events")
     if rep.unknown_fields:
         lines.append(f"  warning: unknown fields kept for the user and ignored: "
                      f"{', '.join(sorted(rep.unknown_fields))}")

@@ -66,7 +66,7 @@ def test_depends_on_hand_object_and_snap(demo):
 
 def test_snap_effect_on_the_pin_in_hole_it_ends(demo):
     assert demo.nodes["s7"]["effects"] == [{"type": "snap", "connectors": ["rod_1.a", "node_1.c0"],
-                                            "t": 2.9, "frame": 29}]
+                                            "t": 2.9, "frame": 29, "derived": False}]
     assert all(not demo.nodes[n]["effects"] for n in demo if n != "s7")
     segs, _, header = load_demo()
     G = build_task_graph(segs, [{"t": 9.0, "frame": 90, "connectors": ["rod_1.b", "x.y"]}], header)

@@ -175,7 +175,8 @@ def build_task_graph(segments: Sequence[Segment], snaps: Sequence[dict] = (), he
     for snap in snaps:
         conns = list(snap.get("connectors", ()))
         parts = [owner.get(c, c.rsplit(".", 1)[0]) for c in conns]
-        effect = {"type": "snap", "connectors": conns, "t": snap.get("t"), "frame": snap.get("frame")}
+        effect = {"type": "snap", "connectors": conns, "t": snap.get("t"), "frame": snap.get("frame"),
+                  "derived": bool(snap.get("derived"))}
         step = _join_for_snap(G, nodes, snap, parts, join)
         if step is None:
             G.graph["unattached_effects"].append(effect)

@@ -89,7 +89,8 @@ def build_plan(segments: Sequence[Segment], snaps: Sequence[dict] = (), header: 
     segments : sequence of Segment
         The recording's segments, every channel.
     snaps : sequence of dict
-        ``{"t", "frame", "connectors": [a, b]}`` in any order.
+        ``{"t", "frame", "connectors": [a, b], "derived"}`` in any order
+        (``derived``: from the connector mechanism, not a snap event).
     header : Header, optional
         Hands, the frame rate and the connectors' owners.
     poses : dict, optional
@@ -143,7 +144,8 @@ def _attach_snaps(G, nodes, snaps, header, asm: _Assemblies) -> dict:
         owners = [_owner(header, c) for c in conns]
         groups = [asm.get(p) for p in owners]
         effect = {"type": "snap", "connectors": conns, "t": snap.get("t"), "frame": snap.get("frame"),
-                  "parts": owners, "assemblies": [sorted(g) for g in groups]}
+                  "parts": owners, "assemblies": [sorted(g) for g in groups],
+                  "derived": bool(snap.get("derived"))}
         best, gap = None, None
         frame = snap.get("frame")
         for n in nodes:

@@ -21,7 +21,8 @@ Schema (``"format": "vrdemo-plan"``, ``"version": 1``)::
          "goal": {...}}, ...],
       "snaps": [{"connectors": ["rod_1.a", "node_1.c0"], "parts": ["rod_1", "node_1"],
                  "assemblies": [["rod_1"], ["node_1"]],    # the sub-assemblies joined
-                 "step": "s12", "t": 11.11, "frame": 998}, ...],
+                 "step": "s12", "t": 11.11, "frame": 998,
+                 "derived": false}, ...],               # true: from the connector mechanism (no snap events)
       "unattached": [ ...snaps as above with "step": null... ]
     }
 
@@ -67,7 +68,7 @@ def _order(G: nx.DiGraph) -> list:
 def _snap(e: dict, step) -> dict:
     return {"connectors": list(e.get("connectors", [])), "parts": list(e.get("parts", [])),
             "assemblies": [list(a) for a in e.get("assemblies", [])], "step": step,
-            "t": e.get("t"), "frame": e.get("frame")}
+            "t": e.get("t"), "frame": e.get("frame"), "derived": bool(e.get("derived"))}
 
 
 def plan_to_dict(G: nx.DiGraph) -> dict:
