@@ -174,13 +174,15 @@ def test_the_report_and_the_plan_say_the_joins_were_derived(example_runs):
     assert any(f"{n} joins derived from the connector mechanism" in line
                for line in report_lines(runs["no_events"]))
     assert not any("derived from" in line for line in report_lines(runs["given"]))
+    plans = {name: plan_to_dict(task_graph_from_results([runs[name]], model.rules))
+             for name in ("given", "no_events")}
     for name, derived in (("given", False), ("no_events", True)):
-        plan = plan_to_dict(task_graph_from_results([runs[name]], model.rules))
-        snaps = plan["snaps"] + plan["unattached"]
+        snaps = plans[name]["snaps"] + plans[name]["unattached"]
         assert len(snaps) == len(runs[name].snaps)
         assert all(s["derived"] is derived for s in snaps)
-    given_joins = [s["step"] for s in plan_to_dict(task_graph_from_results([runs["given"]], model.rules))["snaps"]]
-    assert len(plan["snaps"]) == len(given_joins)           # as many joins named as with the events
+    # join steps name the same connector pairs as with the events
+    joined = {name: [frozenset(s["connectors"]) for s in p["snaps"] if s["step"]] for name, p in plans.items()}
+    assert joined["no_events"] == joined["given"] and joined["given"]
 
 
 def test_online_recogniser_derives_the_joins_the_pipeline_derives(example_runs, tmp_path):
@@ -195,5 +197,6 @@ def test_online_recogniser_derives_the_joins_the_pipeline_derives(example_runs, 
         labels += online.push_chunk(c)[0]
     labels += online.flush()[0]
     res = runs["no_events"]
+    assert res.snaps and all(s["derived"] for s in res.snaps)
     assert online.attrs.engine.snaps == res.snaps
     assert [x.both for x in labels] == res.labels("both")

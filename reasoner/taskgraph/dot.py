@@ -15,7 +15,8 @@ def step_label(d) -> str:
     if objs:
         lab += f"\n{objs}"
     if d.get("effects"):
-        lab += "\n" + "; ".join("snap " + "+".join(e.get("connectors", [])) for e in d["effects"])
+        lab += "\n" + "; ".join("snap " + "+".join(e.get("connectors", []))
+                                + (" (derived)" if e.get("derived") else "") for e in d["effects"])
     if d.get("demonstrations", 1) > 1 or "sources" in d:
         lab += f"\nx{d.get('demonstrations', 1)}"
     return lab
