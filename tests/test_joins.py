@@ -129,6 +129,37 @@ def test_the_nearest_connectable_pair_snaps():
     assert d.snap_for((0, 1), pos, quat) is None                 # one sub-assembly: nothing to join
 
 
+def test_the_kernel_finds_the_pair_the_plain_connector_test_finds():
+    # kernels.nearest_connectable (every derived join) against geometry.connector_test,
+    # the readable equations 1 and 2, on random connectors near each other
+    from vrdemo.reasoner.attributes import kernels
+    from vrdemo.reasoner.geometry import connector_test, connector_world
+    rng = np.random.default_rng(5)
+    eps_d, eps_cos = 0.05, 0.3
+    found = 0
+    for _ in range(300):
+        O, C = 3, 6
+        pos = rng.uniform(-0.03, 0.03, (O, 3))
+        q = np.tile([0, 0, 0, 1.0], (O, 1)) + rng.normal(0, 0.15, (O, 4))
+        q /= np.linalg.norm(q, axis=1, keepdims=True)
+        owner = rng.integers(0, O, C)
+        local = np.zeros((C, 3, 3))
+        local[:, 0] = rng.uniform(-0.02, 0.02, (C, 3))
+        local[:, 1], local[:, 2] = [0, 0, 1.0], [0, 1.0, 0]
+        inside = owner == 0
+        out = np.empty(2, np.int64)
+        kernels.nearest_connectable(pos, kernels.object_axes(q), owner, local, inside, eps_d, eps_cos, out)
+        w = [connector_world(pos[owner[c]], q[owner[c]], *local[c]) for c in range(C)]
+        ok = [(np.linalg.norm(w[a][0] - w[b][0]), a, b) for a in range(C) for b in range(C)
+              if inside[a] and not inside[b]
+              and connector_test(w[a][0], w[b][0], w[a][1], w[b][1], w[a][2], w[b][2],
+                                 epsilon_d=eps_d, epsilon_cos=eps_cos)]
+        want = min(ok)[1:] if ok else (-1, -1)
+        assert tuple(out.tolist()) == want
+        found += bool(ok)
+    assert 30 < found < 270                 # both answers are exercised
+
+
 def _copy_without(src, dst, fields):
     with gzip.open(src, "rt") as f, gzip.open(dst, "wt") as g:
         g.write(f.readline())

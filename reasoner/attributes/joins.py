@@ -13,8 +13,10 @@ derives ``held``, ``contacts`` and ``connectable`` when they are absent:
   one of another sub-assembly (the part in the other hand, or any other
   part) are connectable: listed by the recording's ``connectable`` when it
   gives it, else meeting equations 1 and 2 with the rules' ``epsilon_d``
-  and ``epsilon_cos`` (:func:`~vrdemo.reasoner.geometry.connector_test`,
-  the test the spec's derived ``connectable`` is).
+  and ``epsilon_cos``, computed as the derived Connect-flag is
+  (:func:`.kernels.nearest_connectable`, the arithmetic of
+  :func:`.kernels.pair_geometry`; :func:`~vrdemo.reasoner.geometry.connector_test`
+  is its plain reference, and a test holds them to each other).
 
 The nearest such pair snaps (:meth:`JoinDeriver.snap_for`). The attribute
 engine (:class:`~.engine.AttributeEngine`) asks at every release, in the
@@ -25,8 +27,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..geometry import connector_test, connector_world
+from ..geometry import connector_world
 from ..records import Header
+from . import kernels
 
 __all__ = ["JoinDeriver", "releases"]
 
@@ -66,11 +69,7 @@ class JoinDeriver:
                 self.names.append(f"{o.id}.{c.id}")
         self.owner = np.array(owner, np.int64)
         self.local = np.array(local, float).reshape(-1, 3, 3)       # (C, pos/forward/up, xyz)
-
-    def _world(self, idx, obj_pos, obj_quat):
-        o = self.owner[idx]
-        return connector_world(obj_pos[o], obj_quat[o], self.local[idx, 0], self.local[idx, 1],
-                               self.local[idx, 2])
+        self._out = np.empty(2, np.int64)
 
     def snap_for(self, members, obj_pos, obj_quat, connectable=None) -> tuple[int, int] | None:
         """The connector pair that snaps when the sub-assembly ``members`` is let go, or None.
@@ -92,30 +91,28 @@ class JoinDeriver:
             the nearest connectable pair between ``members`` and any object
             outside them. Names are ``self.names[i]``, owners ``self.owner[i]``.
         """
-        inside = np.isin(self.owner, np.asarray(members, np.int64))
+        mine = set(members)
         if connectable is not None:
             pairs = []
             for a, b in connectable:
                 ia, ib = self.index.get(tuple(a)), self.index.get(tuple(b))
-                if ia is None or ib is None or inside[ia] == inside[ib]:
-                    continue
-                pairs.append((ia, ib) if inside[ia] else (ib, ia))
-            if not pairs:
-                return None
-            a_idx, b_idx = np.array(pairs, np.int64).T
-            ok = np.ones(len(pairs), bool)
-        else:
-            a_side, b_side = np.flatnonzero(inside), np.flatnonzero(~inside)
-            if not len(a_side) or not len(b_side):
-                return None
-            a_idx, b_idx = np.repeat(a_side, len(b_side)), np.tile(b_side, len(a_side))
-        pa, fa, ua = self._world(a_idx, obj_pos, obj_quat)
-        pb, fb, ub = self._world(b_idx, obj_pos, obj_quat)
-        if connectable is None:
-            ok = np.atleast_1d(connector_test(pa, pb, fa, fb, ua, ub, epsilon_d=self.eps_d,
-                                              epsilon_cos=self.eps_cos))
-        if not ok.any():
+                if ia is not None and ib is not None and (a[0] in mine) != (b[0] in mine):
+                    pairs.append((ia, ib) if a[0] in mine else (ib, ia))
+            if len(pairs) < 2:
+                return pairs[0] if pairs else None
+            pa, pb = self._centres([p[0] for p in pairs], obj_pos, obj_quat), \
+                self._centres([p[1] for p in pairs], obj_pos, obj_quat)
+            return pairs[int(np.argmin(np.linalg.norm(pa - pb, axis=-1)))]
+        inside = np.array([o in mine for o in self.owner.tolist()], np.bool_)
+        if inside.all() or not inside.any():
             return None
-        dist = np.where(ok, np.linalg.norm(pa - pb, axis=-1), np.inf)
-        k = int(np.argmin(dist))
-        return int(a_idx[k]), int(b_idx[k])
+        kernels.nearest_connectable(np.ascontiguousarray(obj_pos, np.float64),
+                                    kernels.object_axes(np.ascontiguousarray(obj_quat, np.float64)),
+                                    self.owner, self.local, inside, self.eps_d, self.eps_cos, self._out)
+        a, b = self._out.tolist()
+        return None if a < 0 else (a, b)
+
+    def _centres(self, idx, obj_pos, obj_quat):
+        o = self.owner[idx]
+        return connector_world(obj_pos[o], obj_quat[o], self.local[idx, 0], self.local[idx, 1],
+                               self.local[idx, 2])[0]

@@ -23,8 +23,8 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["object_axes", "object_axes_rows", "hand_object", "pair_geometry", "pair_distance",
-           "held_step", "held_run", "frame_state", "moving_step", "moving_run", "acted_on_step",
+__all__ = ["object_axes", "object_axes_rows", "hand_object", "pair_geometry", "nearest_connectable",
+           "pair_distance", "held_step", "held_run", "frame_state", "moving_step", "moving_run", "acted_on_step",
            "acted_on_run", "box_pair_overlap", "assemblies_touch", "assemblies_touch_run"]
 
 
@@ -106,6 +106,22 @@ def hand_object(hand_pos, vel, obj_pos, axes, half, dist, approach):
                 approach[f, h, o] = 0.0 if d <= 0.0 else -dot / d
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _connectors_world(obj_pos, axes, conn_obj, conn_local, world):
+    """Connectors' centres, forward and up in world, one frame.
+
+    obj_pos (O, 3), axes (O, 3, 3); connector c of object ``conn_obj[c]``,
+    local ``conn_local[c]`` (3, 3); fills ``world`` (C, 3, 3).
+    """
+    for c in range(conn_obj.shape[0]):
+        o = conn_obj[c]
+        for v in range(3):
+            lx, ly, lz = conn_local[c, v, 0], conn_local[c, v, 1], conn_local[c, v, 2]
+            for j in range(3):
+                w = lx * axes[o, 0, j] + ly * axes[o, 1, j] + lz * axes[o, 2, j]
+                world[c, v, j] = w + obj_pos[o, j] if v == 0 else w
+
+
 @njit(cache=True, error_model="numpy")
 def pair_geometry(obj_pos, axes, conn_obj, conn_local, side, eps_d, eps_cos, distance, connect):
     """Nearest connector distance and Connect-flag between two sub-assemblies.
@@ -120,13 +136,7 @@ def pair_geometry(obj_pos, axes, conn_obj, conn_local, side, eps_d, eps_cos, dis
     C = conn_obj.shape[0]
     world = np.empty((C, 3, 3))
     for f in range(F):
-        for c in range(C):
-            o = conn_obj[c]
-            for v in range(3):
-                lx, ly, lz = conn_local[c, v, 0], conn_local[c, v, 1], conn_local[c, v, 2]
-                for j in range(3):
-                    w = lx * axes[f, o, 0, j] + ly * axes[f, o, 1, j] + lz * axes[f, o, 2, j]
-                    world[c, v, j] = w + obj_pos[f, o, j] if v == 0 else w
+        _connectors_world(obj_pos[f], axes[f], conn_obj, conn_local, world)
         best = math.inf
         hit = False
         for a in range(C):
@@ -150,6 +160,42 @@ def pair_geometry(obj_pos, axes, conn_obj, conn_local, side, eps_d, eps_cos, dis
                         hit = True
         distance[f] = best
         connect[f] = hit
+
+
+@njit(cache=True, error_model="numpy")
+def nearest_connectable(obj_pos, axes, conn_obj, conn_local, inside, eps_d, eps_cos, out):
+    """The nearest connector pair that meets equations 1 and 2 across a sub-assembly's border.
+
+    obj_pos (O, 3), axes (O, 3, 3) of one frame; connectors as for
+    ``pair_geometry``; ``inside[c]`` says whether connector c is on the
+    sub-assembly. Fills ``out`` (2,) with (the inside connector, the outside
+    one), or -1 twice: the same arithmetic as ``pair_geometry``'s Connect-flag.
+    """
+    C = conn_obj.shape[0]
+    world = np.empty((C, 3, 3))
+    _connectors_world(obj_pos, axes, conn_obj, conn_local, world)
+    out[0] = -1
+    out[1] = -1
+    best = math.inf
+    for a in range(C):
+        if not inside[a]:
+            continue
+        for b in range(C):
+            if inside[b]:
+                continue
+            dx = world[a, 0, 0] - world[b, 0, 0]
+            dy = world[a, 0, 1] - world[b, 0, 1]
+            dz = world[a, 0, 2] - world[b, 0, 2]
+            d = math.sqrt(dx * dx + dy * dy + dz * dz)
+            if d < eps_d and d < best:
+                fd = 1.0 - (world[a, 1, 0] * world[b, 1, 0] + world[a, 1, 1] * world[b, 1, 1]
+                            + world[a, 1, 2] * world[b, 1, 2])
+                ud = 1.0 - (world[a, 2, 0] * world[b, 2, 0] + world[a, 2, 1] * world[b, 2, 1]
+                            + world[a, 2, 2] * world[b, 2, 2])
+                if fd + ud < eps_cos:
+                    best = d
+                    out[0] = a
+                    out[1] = b
 
 
 @njit(cache=True, error_model="numpy")

@@ -170,7 +170,8 @@ def _warm_up():
     The kernels those call (``window_speeds``, ``held_step`` ...) are compiled
     with them; the batch form's kernels are compiled on its first chunk.
     """
-    from .kernels import assemblies_touch_run, frame_state, object_axes, pair_distance, pair_geometry
+    from .kernels import (assemblies_touch_run, frame_state, nearest_connectable, object_axes, pair_distance,
+                          pair_geometry)
     from .speeds import ring_push, stream_frame
     global _WARM
     if _WARM:
@@ -189,6 +190,8 @@ def _warm_up():
                   np.array([0, 1], np.int64), np.zeros((2, 3, 3)), np.array([0, 1], np.int64),
                   0.1, 0.1, np.empty(1), np.empty(1, np.bool_))
     pair_distance(np.zeros((1, 2, 3)), 0, 1, np.empty(1), np.empty(1, np.bool_))
+    nearest_connectable(np.zeros((2, 3)), object_axes(np.repeat(q, 2, 0)), np.array([0, 1], np.int64),
+                        np.zeros((2, 3, 3)), np.array([True, False]), 0.1, 0.1, np.empty(2, np.int64))
     assemblies_touch_run(np.zeros((1, 2, 3)), object_axes(np.repeat(q, 2, 0))[None],
                          np.array([0], np.int64), np.array([1], np.int64), np.zeros((2, 3)), 0.0,
                          np.empty(1, np.bool_))
