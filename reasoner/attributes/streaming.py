@@ -151,12 +151,11 @@ class StreamingAttributes:
         if pk is not None:
             self._pair(fa, pk, f, A)
         pg, ph, bpos, bquat, bconn = e.before
-        released = releases(pg, ph, f.grip) if any(pg) else ()
+        released = releases(pg, ph, f.grip) if pg != f.grip else ()
         if released or f.events:
             e.frame_done(t, e.frame_index, f.events, released, bpos, bquat, bconn)
-        keep = any(g and h >= 0 for g, h in zip(f.grip, held))     # a release may come next
-        e.before = (f.grip, held, np.array(f.obj_pos) if keep else None,
-                    np.array(q) if keep else None, f.connectable)
+        # the frame's own arrays, as the pending frames keep theirs (a caller hands in new ones)
+        e.before = (f.grip, held, f.obj_pos, q, f.connectable)
         e.frame_index += 1
         return fa
 
