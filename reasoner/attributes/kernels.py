@@ -122,6 +122,25 @@ def _connectors_world(obj_pos, axes, conn_obj, conn_local, world):
                 world[c, v, j] = w + obj_pos[o, j] if v == 0 else w
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _centre_distance(world, a, b):
+    """Equation 1's distance between the centres of connectors a and b (rows of ``world``)."""
+    dx = world[a, 0, 0] - world[b, 0, 0]
+    dy = world[a, 0, 1] - world[b, 0, 1]
+    dz = world[a, 0, 2] - world[b, 0, 2]
+    return math.sqrt(dx * dx + dy * dy + dz * dz)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _aligned(world, a, b, eps_cos):
+    """Equation 2 for connectors a and b: d_forward + d_up below ``eps_cos`` (unit axes)."""
+    fd = 1.0 - (world[a, 1, 0] * world[b, 1, 0] + world[a, 1, 1] * world[b, 1, 1]
+                + world[a, 1, 2] * world[b, 1, 2])
+    ud = 1.0 - (world[a, 2, 0] * world[b, 2, 0] + world[a, 2, 1] * world[b, 2, 1]
+                + world[a, 2, 2] * world[b, 2, 2])
+    return fd + ud < eps_cos
+
+
 @njit(cache=True, error_model="numpy")
 def pair_geometry(obj_pos, axes, conn_obj, conn_local, side, eps_d, eps_cos, distance, connect):
     """Nearest connector distance and Connect-flag between two sub-assemblies.
@@ -145,19 +164,11 @@ def pair_geometry(obj_pos, axes, conn_obj, conn_local, side, eps_d, eps_cos, dis
             for b in range(C):
                 if side[b] != 1:
                     continue
-                dx = world[a, 0, 0] - world[b, 0, 0]
-                dy = world[a, 0, 1] - world[b, 0, 1]
-                dz = world[a, 0, 2] - world[b, 0, 2]
-                d = math.sqrt(dx * dx + dy * dy + dz * dz)
+                d = _centre_distance(world, a, b)
                 if d < best:
                     best = d
-                if d < eps_d:
-                    fd = 1.0 - (world[a, 1, 0] * world[b, 1, 0] + world[a, 1, 1] * world[b, 1, 1]
-                                + world[a, 1, 2] * world[b, 1, 2])
-                    ud = 1.0 - (world[a, 2, 0] * world[b, 2, 0] + world[a, 2, 1] * world[b, 2, 1]
-                                + world[a, 2, 2] * world[b, 2, 2])
-                    if fd + ud < eps_cos:
-                        hit = True
+                if d < eps_d and _aligned(world, a, b, eps_cos):
+                    hit = True
         distance[f] = best
         connect[f] = hit
 
@@ -183,19 +194,11 @@ def nearest_connectable(obj_pos, axes, conn_obj, conn_local, inside, eps_d, eps_
         for b in range(C):
             if inside[b]:
                 continue
-            dx = world[a, 0, 0] - world[b, 0, 0]
-            dy = world[a, 0, 1] - world[b, 0, 1]
-            dz = world[a, 0, 2] - world[b, 0, 2]
-            d = math.sqrt(dx * dx + dy * dy + dz * dz)
-            if d < eps_d and d < best:
-                fd = 1.0 - (world[a, 1, 0] * world[b, 1, 0] + world[a, 1, 1] * world[b, 1, 1]
-                            + world[a, 1, 2] * world[b, 1, 2])
-                ud = 1.0 - (world[a, 2, 0] * world[b, 2, 0] + world[a, 2, 1] * world[b, 2, 1]
-                            + world[a, 2, 2] * world[b, 2, 2])
-                if fd + ud < eps_cos:
-                    best = d
-                    out[0] = a
-                    out[1] = b
+            d = _centre_distance(world, a, b)
+            if d < eps_d and d < best and _aligned(world, a, b, eps_cos):
+                best = d
+                out[0] = a
+                out[1] = b
 
 
 @njit(cache=True, error_model="numpy")
