@@ -25,7 +25,9 @@ ObjectActedOn, Moving's hysteresis, connectors, box overlap) and the two-hand at
 as one function of the frames of one held pair (:mod:`.pairs`); the batch
 form runs them frame after frame over a chunk and the streaming form on one
 frame, so their numbers are the same bits. The state carried from frame to
-frame is in :mod:`.engine`.
+frame is in :mod:`.engine`, with the sub-assemblies that snaps join: a
+recording's snap events, or where it logs none, the joins of the connector
+mechanism (:mod:`.joins`: a connectable pair let go snaps), the same in both forms.
 """
 from __future__ import annotations
 
