@@ -230,7 +230,11 @@ def plan_targets(doc: dict, scene) -> dict:
 
 
 def person_end_state(doc: dict, scene, recording=None) -> EndState:
-    """The demonstration's end state: from the recording (snap events, last poses), else the plan."""
+    """The demonstration's end state: from the recording (snap events, last poses), else the plan.
+
+    A recording that logs no snap events has its joins from the plan made of it
+    (``doc``'s snaps, derived from the connector mechanism by the reasoner).
+    """
     if recording is not None:
         from ..physics.replay import read_frames
         _, frames = read_frames(recording)
@@ -241,6 +245,8 @@ def person_end_state(doc: dict, scene, recording=None) -> EndState:
             for e in f.get("events") or []:
                 if e.get("type") == "snap":
                     joined.add(frozenset(e["connectors"]))
+        if not joined:
+            joined = {frozenset(s["connectors"]) for s in doc.get("snaps", [])}
         return EndState(joined, poses)
     joined = {frozenset(s["connectors"]) for s in doc.get("snaps", [])}
     targets = plan_targets(doc, scene)

@@ -190,3 +190,24 @@ def test_the_judge_refuses_to_call_nothing_a_match():
     from vrdemo.sim.robot.check import EndState, compare
     v = compare(EndState(set(), {}), EndState(set(), {}))
     assert not v.ok and v.reasons == ["nothing to compare: the demonstration joined no parts"]
+
+
+def test_the_demonstrations_joins_come_from_the_plan_when_the_recording_logs_no_snaps(tmp_path):
+    import gzip
+    from vrdemo.sim.robot.executor import person_end_state
+    lines = gzip.open(REC, "rt").read().splitlines()
+    given = {frozenset(e["connectors"]) for ln in lines[1:] for e in json.loads(ln).get("events", [])
+             if e.get("type") == "snap"}
+    assert len(given) == 2
+    bare = tmp_path / "bare.jsonl.gz"
+    with gzip.open(bare, "wt") as f:
+        for ln in lines:
+            d = json.loads(ln)
+            d.pop("events", None)
+            f.write(json.dumps(d) + "\n")
+    doc = {"snaps": [{"connectors": sorted(p), "derived": True} for p in given]}
+    scene = load_scene("truss_small")
+    assert person_end_state(doc, scene, bare).joined == given
+    # a recording's own snap events decide over the plan's
+    assert person_end_state({"snaps": []}, scene, REC).joined == given
+    assert person_end_state({"snaps": []}, scene, bare).joined == set()
