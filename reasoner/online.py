@@ -6,8 +6,10 @@ compiled trees (table look-ups), the onset refinement and the segmenter,
 one frame at a time. A frame's labels come out ``speed_window / 2 +
 onset_max_back`` seconds after it went in: the centred speed window needs
 that much of the future, and a movement's first frames are only known to be
-its onset once the movement is recognised. The labels and segments are the
-same as :func:`~.pipeline.reason` gives for the whole recording.
+its onset once the movement is recognised. The labels, the hand attributes
+(as the onset stage rewrote them: every label true of its frame's
+attributes, :mod:`.onsets`) and the segments are the same as
+:func:`~.pipeline.reason` gives for the whole recording.
 """
 from __future__ import annotations
 
@@ -15,7 +17,7 @@ from collections import deque
 from typing import NamedTuple
 
 from .attributes import FrameInput, StreamingAttributes, frame_inputs
-from .onsets import OnsetRefiner, onset_pairs
+from .onsets import OnsetRefiner
 from .records import Chunk, Header, Segment
 from .segments import Segmenter
 from .tree import ActivityModel, both_code, hand_code
@@ -24,11 +26,21 @@ __all__ = ["OnlineRecogniser", "FrameLabels", "FrameInput"]
 
 
 class FrameLabels(NamedTuple):
-    """The activities of one frame (a named tuple: made once per frame, so it must be cheap)."""
+    """The activities of one frame and the hand attributes they are true of.
+
+    A named tuple: made once per frame, so it must be cheap. The hand
+    attributes are the frame's as the onset stage left them (a frame it gave
+    to a movement moves, and acts on the movement's object where the
+    movement's definition needs one), as the batch pipeline writes them.
+    """
     line: int
     t: float
     hands: tuple            # activity name per hand
     both: str | None        # two-hand activity, or None
+    moving: tuple           # per hand: Moving is Move
+    in_hand: tuple          # per hand: the object index in hand, -1 Null
+    acted_on: tuple         # per hand: the object index acted on, -1 Null
+    closed: tuple           # per hand: HandState is Close
 
 
 class OnlineRecogniser:
@@ -60,10 +72,7 @@ class OnlineRecogniser:
         self.hand_table = model.code_tables["hand"].tolist()
         self.both_table = model.code_tables["both"].tolist()
         self.names = model.classes
-        th = model.rules.thresholds
-        pairs = onset_pairs(model.rules, model.classes)
-        max_back = int(round(th["onset_max_back"] * header.rate_hz))
-        self.onsets = OnsetRefiner(pairs, th["onset_floor"], max_back, len(header.hands))
+        self.onsets = OnsetRefiner.from_rules(model.rules, model.classes, header.rate_hz, len(header.hands))
         self.held: deque = deque()        # frames waiting for their onset decision
 
     def _codes(self, a):
@@ -74,31 +83,34 @@ class OnlineRecogniser:
             bc = self.both_table[both_code(a.both_moving, a.close, a.collide, a.connect)]
         else:
             bc = -1
-        return hc, bc, ih, ao, a.speed
+        return hc, bc, [list(mv), list(ih), list(ao), list(cl)], a.speed
 
-    def _finish(self, item, hc) -> tuple[FrameLabels, list[Segment]]:
-        line, t, bc, ih, ao = item
+    def _finish(self, item, hc, attrs) -> tuple[FrameLabels, list[Segment]]:
+        line, t, bc = item
+        mv, ih, ao, cl = attrs
         segs = self.seg.push(t, hc, bc, ih, ao)
         names = self.names
         return FrameLabels(line, t, tuple(names[c] if c >= 0 else None for c in hc),
-                           names[bc] if bc >= 0 else None), segs
+                           names[bc] if bc >= 0 else None, tuple(bool(m) for m in mv), tuple(ih),
+                           tuple(ao), tuple(bool(c) for c in cl)), segs
 
     def _run(self, attrs, flush: bool):
         labels, segs = [], []
         if not attrs and not flush:
             return labels, segs
         onsets = self.onsets
-        final = []                        # hand codes of the frames whose onsets are known
+        final = []                        # hand codes and attributes of the frames whose onsets are known
         for a in attrs:
-            hc, bc, ih, ao, sp = self._codes(a)
-            self.held.append((a.line, a.t, bc, ih, ao))
-            codes = onsets.push(hc, sp)
-            if codes is not None:
-                final.append(codes)
+            hc, bc, at, sp = self._codes(a)
+            self.held.append((a.line, a.t, bc))
+            done = onsets.push(hc, sp, at)
+            if done is not None:
+                final.append(done)
         if flush:
-            final += onsets.flush().tolist()
-        for codes in final:
-            lab, s = self._finish(self.held.popleft(), codes)
+            codes, at = onsets.flush()
+            final += zip(codes.tolist(), at.tolist())
+        for codes, at in final:
+            lab, s = self._finish(self.held.popleft(), codes, at)
             labels.append(lab)
             segs += s
         return labels, segs

@@ -9,26 +9,70 @@ movement has begun. Once the movement is recognised, the frames just before
 it whose speed was already rising towards it are relabelled: walking back
 from the onset, while the speed keeps falling and stays above ``floor``.
 
+A relabelled frame's attributes are rewritten with its label, so that every
+written label is true of its frame's written attributes (the frames CSV, the
+RDF facts, the segments: all take the attributes from this stage). What a
+frame takes follows from the rules (:func:`onset_takes`), never from an
+activity's name:
+
+* Moving becomes Move: this is the rule's own claim, the movement has begun
+  (its speed was rising above the floor);
+* every other hand attribute that the movement's definition names and the
+  frame does not meet takes the definition's value, an object (ObjectInHand,
+  ObjectActedOn: Something) the object of the movement's first recognised
+  frame. A frame relabelled Reach thus acts on the object the Reach acts on,
+  as Reach's definition (ObjectActedOn Something) requires.
+
+The attributes are those of paper table 1 in the rows of :data:`HAND_FIELDS`,
+an array ``(frames, 4, hands)`` of ints (Moving and HandState 0/1, the
+objects an index, -1 Null): :func:`hand_attributes` makes it from an
+:class:`~.records.Attributes` chunk and :func:`with_hand_attributes` puts it
+back.
+
 This needs no future beyond the onset itself, and a frame is final once
 ``max_back`` frames follow it. The stage is one step of one frame
 (:func:`onset_step`); :class:`OnsetRefiner` runs it over the frames it is
 given, a chunk at a time (the batch pipeline, compiled) or one frame at a
-time (the online recogniser), so both forms give the same labels.
+time (the online recogniser), so both forms give the same labels and
+attributes.
 
 >>> import numpy as np
 >>> codes = np.array([[0], [0], [0], [0], [1], [1]])       # Idle, then Reach from frame 4
 >>> speed = np.array([[0.0], [0.001], [0.01], [0.02], [0.05], [0.08]])
->>> refine_onsets(codes, speed, {0: {1}}, floor=0.005, max_back=3)[:, 0].tolist()
-[0, 0, 1, 1, 1, 1]
+>>> attrs = np.zeros((6, 4, 1), np.int64); attrs[:, 1:3] = -1   # still, empty, open
+>>> attrs[4:, 0], attrs[4:, 2] = 1, 7                          # moving, acting on object 7
+>>> c, a = refine_onsets(codes, speed, attrs, {0: {1}}, {1: (1, 0, 1, 0)}, floor=0.005, max_back=3)
+>>> c[:, 0].tolist(), a[:, 0, 0].tolist(), a[:, 2, 0].tolist()
+([0, 0, 1, 1, 1, 1], [0, 0, 1, 1, 1, 1], [-1, -1, 7, 7, 7, 7])
 """
 from __future__ import annotations
+
+from dataclasses import replace
 
 import numpy as np
 from numba import njit
 
-from .rules import Rules
+from .records import Attributes
+from .rules import FEATURES, Rules
+from .tree import TRUE_VALUE
 
-__all__ = ["onset_pairs", "onset_step", "onset_run", "OnsetRefiner", "refine_onsets"]
+__all__ = ["HAND_FIELDS", "onset_pairs", "onset_takes", "onset_step", "onset_run", "OnsetRefiner",
+           "refine_onsets", "hand_attributes", "with_hand_attributes"]
+
+#: The hand attributes in the rows of the stage's attribute arrays: (attribute, Attributes field).
+HAND_FIELDS = tuple(zip(FEATURES["hand"], ("moving", "in_hand", "acted_on", "closed")))
+_OBJECT_ROWS = tuple(k for k, (_, f) in enumerate(HAND_FIELDS) if f in ("in_hand", "acted_on"))
+_MOVING_ROW = [f for _, f in HAND_FIELDS].index("moving")
+
+
+def hand_attributes(a: Attributes) -> np.ndarray:
+    """The hand attributes of a chunk as the stage takes them: ``(n, 4, H)`` int64, rows :data:`HAND_FIELDS`."""
+    return np.stack([getattr(a, f) for _, f in HAND_FIELDS], axis=1).astype(np.int64)
+
+
+def with_hand_attributes(a: Attributes, attrs: np.ndarray) -> Attributes:
+    """The chunk ``a`` with its hand attributes replaced by ``attrs`` (as :func:`hand_attributes`)."""
+    return replace(a, **{f: attrs[:, k].astype(getattr(a, f).dtype) for k, (_, f) in enumerate(HAND_FIELDS)})
 
 
 def onset_pairs(rules: Rules, classes: list[str]) -> dict[int, set[int]]:
@@ -50,18 +94,42 @@ def onset_pairs(rules: Rules, classes: list[str]) -> dict[int, set[int]]:
     return out
 
 
-def onset_step(codes, speed, i, prev, match, floor, max_back):
+def onset_takes(rules: Rules, classes: list[str]) -> dict[int, tuple[int, ...]]:
+    """What a frame relabelled as each moving activity of :func:`onset_pairs` takes.
+
+    ``{class index: (value per row of HAND_FIELDS)}``: -1 leaves the frame's
+    value, 0 and 1 set it (1 is the value of :data:`~.tree.TRUE_VALUE`: Move,
+    Something, Close). Moving is Move (the movement has begun); each other
+    attribute is the activity's definition's value where it names one.
+    """
+    index = {c: i for i, c in enumerate(classes)}
+    defs = {a.name: a.pattern for a in rules.activities_for("hand")}
+    out = {}
+    for y in sorted({m for ms in onset_pairs(rules, classes).values() for m in ms}):
+        pattern = defs[classes[y]]
+        take = [int(pattern[att] == TRUE_VALUE[att]) if att in pattern else -1 for att, _ in HAND_FIELDS]
+        take[_MOVING_ROW] = 1
+        out[index[classes[y]]] = tuple(take)
+    return out
+
+
+def onset_step(codes, speed, attrs, i, prev, match, take, floor, max_back):
     """Frame ``i`` of every hand: if it sets off a movement, relabel the frames before it.
 
-    ``codes[j][h]`` activity indices (the frames before ``i`` changed in place)
-    and ``speed[j][h]`` of frame j, hand h; ``prev[h]`` is each hand's activity
-    at frame ``i - 1`` as recognised (-1: none) and is left at frame ``i``'s;
-    ``match[x][y]``: still activity x can set off into moving activity y.
-    Walks back at most ``max_back`` frames, which must be in ``codes`` (or be
-    all there are). Plain Python on lists for one frame; compiled by numba
-    (``onset_run``) for the frames of a chunk, in arrays.
+    ``codes[j][h]`` activity indices, ``speed[j][h]`` and ``attrs[j][r][h]``
+    (rows :data:`HAND_FIELDS`) of frame j, hand h: the frames before ``i``
+    are changed in place. ``prev[h]`` is each hand's activity at frame
+    ``i - 1`` as recognised (-1: none) and is left at frame ``i``'s;
+    ``match[x][y]``: still activity x can set off into moving activity y;
+    ``take[y][r]``: what a frame relabelled y takes (:func:`onset_takes`; -1
+    nothing, 0 or 1 the value, an object row's 1 the object of frame ``i``
+    unless the frame acts on or holds one already). Walks back at most
+    ``max_back`` frames, which must be in ``codes`` (or be all there are).
+    Plain Python on lists for one frame; compiled by numba (``onset_run``)
+    for the frames of a chunk, in arrays.
     """
     C = len(match)
+    R = len(take[0]) if C else 0
     lim = max(0, i - max_back)
     for h in range(len(prev)):
         y = codes[i][h]
@@ -71,6 +139,15 @@ def onset_step(codes, speed, i, prev, match, floor, max_back):
             j = i - 1
             while j >= lim and codes[j][h] == x and speed[j][h] > floor and speed[j][h] < speed[j + 1][h]:
                 codes[j][h] = y
+                for r in range(R):
+                    v = take[y][r]
+                    if v == 1 and (r == _OBJECT_ROWS[0] or r == _OBJECT_ROWS[1]):
+                        if attrs[j][r][h] < 0:        # Something: the movement's object
+                            attrs[j][r][h] = attrs[i][r][h]
+                    elif v == 0 and (r == _OBJECT_ROWS[0] or r == _OBJECT_ROWS[1]):
+                        attrs[j][r][h] = -1
+                    elif v >= 0:
+                        attrs[j][r][h] = v
                 j -= 1
 
 
@@ -78,69 +155,91 @@ _compiled_step = njit(cache=True, error_model="numpy")(onset_step)
 
 
 @njit(cache=True, error_model="numpy")
-def onset_run(codes, speed, start, stop, prev, match, floor, max_back):
-    """:func:`onset_step` compiled, for frames ``start`` to ``stop - 1`` of arrays codes, speed (N, H)."""
+def onset_run(codes, speed, attrs, start, stop, prev, match, take, floor, max_back):
+    """:func:`onset_step` compiled, for frames ``start`` to ``stop - 1`` of arrays codes, speed (N, H), attrs (N, 4, H)."""
     for i in range(start, stop):
-        _compiled_step(codes, speed, i, prev, match, floor, max_back)
+        _compiled_step(codes, speed, attrs, i, prev, match, take, floor, max_back)
 
 
 class OnsetRefiner:
     """The onset stage of H hands: frames in (a chunk or one), the frames that became final out.
 
     A frame is final once ``max_back`` frames follow it (or at :meth:`flush`).
-    ``pairs`` as :func:`onset_pairs` gives them. :meth:`push_chunk` runs the
+    ``pairs`` as :func:`onset_pairs` gives them, ``takes`` as
+    :func:`onset_takes` (default: Moving only). :meth:`push_chunk` runs the
     step compiled over a chunk's arrays, :meth:`push` runs it on one frame
     in plain Python (a call of compiled code costs more than the step); the
     frames not final yet are kept as lists, and as arrays between chunks.
+    :meth:`from_rules` makes the stage of a model's rules, for both forms.
     """
 
-    def __init__(self, pairs: dict[int, set[int]], floor: float, max_back: int, hands: int):
+    def __init__(self, pairs: dict[int, set[int]], floor: float, max_back: int, hands: int,
+                 takes: dict[int, tuple[int, ...]] | None = None):
         size = 1 + max([k for k in pairs] + [m for v in pairs.values() for m in v], default=-1)
         self.match = np.zeros((size, size), np.bool_)
+        self.take = np.full((size, len(HAND_FIELDS)), -1, np.int64)
         for x, ys in pairs.items():
             for y in ys:
                 self.match[x, y] = True
-        self._match = self.match.tolist()
+                self.take[y, _MOVING_ROW] = 1
+        for y, t in (takes or {}).items():
+            if y < size:
+                self.take[y] = t
+        self._match, self._take = self.match.tolist(), self.take.tolist()
         self.floor, self.max_back, self.H = float(floor), int(max_back), hands
         self.codes: list = []         # the frames not final yet (the last max_back at most)
         self.speed: list = []
+        self.attrs: list = []
         self.prev = [-1] * hands      # each hand's activity at the last frame, as recognised
 
-    def push_chunk(self, codes, speed) -> np.ndarray:
-        """Add frames: codes and speed (n, H). Returns the codes of the frames now final, (m, H)."""
+    @classmethod
+    def from_rules(cls, rules: Rules, classes: list[str], rate_hz: float, hands: int) -> "OnsetRefiner":
+        """The stage for a model's rules and classes (``onset_floor``, ``onset_max_back`` seconds)."""
+        th = rules.thresholds
+        return cls(onset_pairs(rules, classes), th["onset_floor"], int(round(th["onset_max_back"] * rate_hz)),
+                   hands, onset_takes(rules, classes))
+
+    def push_chunk(self, codes, speed, attrs) -> tuple[np.ndarray, np.ndarray]:
+        """Add frames: codes, speed (n, H), attrs (n, 4, H). Returns the codes and attrs of the frames now final."""
         k, w = len(codes), len(self.codes)
         C = np.empty((w + k, self.H), np.int64)
         S = np.empty((w + k, self.H))
+        A = np.empty((w + k, len(HAND_FIELDS), self.H), np.int64)
         if w:
-            C[:w], S[:w] = self.codes, self.speed
-        C[w:], S[w:] = codes, speed
+            C[:w], S[:w], A[:w] = self.codes, self.speed, self.attrs
+        C[w:], S[w:], A[w:] = codes, speed, attrs
         prev = np.array(self.prev, np.int64)
-        onset_run(C, S, w, w + k, prev, self.match, self.floor, self.max_back)
+        onset_run(C, S, A, w, w + k, prev, self.match, self.take, self.floor, self.max_back)
         self.prev = prev.tolist()
-        keep = min(w + k, self.max_back)
-        self.codes, self.speed = C[w + k - keep:].tolist(), S[w + k - keep:].tolist()
-        return C[:w + k - keep]
+        cut = w + k - min(w + k, self.max_back)
+        self.codes, self.speed, self.attrs = C[cut:].tolist(), S[cut:].tolist(), A[cut:].tolist()
+        return C[:cut], A[:cut]
 
-    def push(self, codes, speed) -> list | None:
-        """Add one frame (H codes, H speeds); returns the codes of the frame now final, or None."""
-        cs, ss = self.codes, self.speed
+    def push(self, codes, speed, attrs) -> tuple[list, list] | None:
+        """Add one frame (H codes, H speeds, 4 rows of H attributes); the codes and attrs of the frame now final, or None."""
+        cs, ss, at = self.codes, self.speed, self.attrs
         cs.append(list(codes))
         ss.append(speed)
-        onset_step(cs, ss, len(cs) - 1, self.prev, self._match, self.floor, self.max_back)
+        at.append(attrs)
+        onset_step(cs, ss, at, len(cs) - 1, self.prev, self._match, self._take, self.floor, self.max_back)
         if len(cs) > self.max_back:
             del ss[0]
-            return cs.pop(0)
+            return cs.pop(0), at.pop(0)
         return None
 
-    def flush(self) -> np.ndarray:
-        """The codes of the frames not final yet (the recording has ended), (m, H)."""
-        out = np.array(self.codes, np.int64).reshape(-1, self.H)
-        self.codes, self.speed = [], []
-        return out
+    def flush(self) -> tuple[np.ndarray, np.ndarray]:
+        """The codes (m, H) and attrs (m, 4, H) of the frames not final yet (the recording has ended)."""
+        codes = np.array(self.codes, np.int64).reshape(-1, self.H)
+        attrs = np.array(self.attrs, np.int64).reshape(-1, len(HAND_FIELDS), self.H)
+        self.codes, self.speed, self.attrs = [], [], []
+        return codes, attrs
 
 
-def refine_onsets(codes: np.ndarray, speed: np.ndarray, pairs: dict[int, set[int]],
-                  floor: float, max_back: int) -> np.ndarray:
-    """The refined codes of a whole recording's frames: codes and speed (n, H); a new array."""
-    r = OnsetRefiner(pairs, floor, max_back, codes.shape[1])
-    return np.concatenate([r.push_chunk(codes, speed), r.flush()])
+def refine_onsets(codes: np.ndarray, speed: np.ndarray, attrs: np.ndarray, pairs: dict[int, set[int]],
+                  takes: dict[int, tuple[int, ...]] | None, floor: float,
+                  max_back: int) -> tuple[np.ndarray, np.ndarray]:
+    """The refined codes (n, H) and attrs (n, 4, H) of a whole recording's frames; new arrays."""
+    r = OnsetRefiner(pairs, floor, max_back, codes.shape[1], takes)
+    c, a = r.push_chunk(codes, speed, attrs)
+    c2, a2 = r.flush()
+    return np.concatenate([c, c2]), np.concatenate([a, a2])

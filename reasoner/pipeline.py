@@ -21,7 +21,7 @@ import numpy as np
 
 from .atomic import AtomicFile
 from .attributes import AttributeEngine, compute_attributes
-from .onsets import OnsetRefiner, onset_pairs
+from .onsets import OnsetRefiner, hand_attributes, with_hand_attributes
 from .tree import ActivityModel
 from .recording import open_recording
 from .records import Header, ReadReport, Segment
@@ -48,8 +48,8 @@ class ReasonResult:
     line: np.ndarray                 # (n,)
     hand_codes: np.ndarray           # (n, H) index into classes
     both_codes: np.ndarray           # (n,) index into classes, -1: none
-    in_hand: np.ndarray              # (n, H) object index, -1: none
-    acted_on: np.ndarray             # (n, H)
+    in_hand: np.ndarray              # (n, H) object index, -1: none (as the onset stage wrote it)
+    acted_on: np.ndarray             # (n, H) likewise
     segments: list[Segment]
     snaps: list[dict]
     truth: dict | None = None        # channel -> list of activity name or None, when present
@@ -96,13 +96,13 @@ class _FramesCsv:
         self.csv = csv.writer(self.w.f, lineterminator="\n")
         self.csv.writerow(_frame_header(header.hands))
 
-    def write(self, a, hand_codes, both_codes, moving):
+    def write(self, a, hand_codes, both_codes):
         hands = self.header.hands
         names, ids = self.names, self.ids
         H = len(hands)
         col = {h: k for k, h in enumerate(hands)}
         hc, bc = hand_codes.tolist(), both_codes.tolist()
-        mv, ih, ao, cl = moving.tolist(), a.in_hand.tolist(), a.acted_on.tolist(), a.closed.tolist()
+        mv, ih, ao, cl = a.moving.tolist(), a.in_hand.tolist(), a.acted_on.tolist(), a.closed.tolist()
         sp, an = a.speed.tolist(), a.angular.tolist()
         bv, cs, co, cn, di = (a.both_valid.tolist(), a.close.tolist(), a.collide.tolist(),
                               a.connect.tolist(), a.distance.tolist())
@@ -156,7 +156,7 @@ def reason(path, model: ActivityModel, *, allow_truncated: bool = False,
         nonlocal has_truth
         done = 0
         attrs = compute_attributes(header, chunks(), rules.thresholds, engine)
-        for a, hc, bc, mv in _refined(attrs, model, header):
+        for a, hc, bc in _refined(attrs, model, header):
             tr = truth_q.popleft()
             has_truth = has_truth or any(x is not None for x in tr)
             truth_all.extend(tr)
@@ -168,11 +168,11 @@ def reason(path, model: ActivityModel, *, allow_truncated: bool = False,
             acc["acted"].append(a.acted_on.astype(np.int16))
             segments.extend(segmenter.push_chunk(a.t, hc, bc, a.in_hand, a.acted_on))
             if sink is not None:
-                sink.write(a, hc, bc, mv)
+                sink.write(a, hc, bc)
             done += len(a)
             if progress is not None:
                 progress(done)
-            yield a, hc, bc, mv
+            yield a, hc, bc
 
     def finish() -> ReasonResult:
         if acc["t"]:
@@ -202,14 +202,12 @@ def reason(path, model: ActivityModel, *, allow_truncated: bool = False,
         if facts:
             from .knowledge.facts import write_facts
             labels: deque = deque()        # each chunk's labels, handed over in step
-            moving: deque = deque()        # and its Moving as the onsets refined it
 
             read_all = False
 
             def attrs_iter():
                 nonlocal read_all
-                for a, hc, bc, mv in labelled():
-                    moving.append(mv)
+                for a, hc, bc in labelled():
                     labels.append({
                         **{h: [names[c] for c in hc[:, k].tolist()] for k, h in enumerate(header.hands)},
                         "both": [names[c] for c in bc.tolist()]})
@@ -220,10 +218,6 @@ def reason(path, model: ActivityModel, *, allow_truncated: bool = False,
                 while labels:
                     yield labels.popleft()
 
-            def moving_iter():
-                while moving:
-                    yield moving.popleft()
-
             def segments_iter():           # write_facts asks for them after every frame
                 nonlocal result
                 if not read_all:
@@ -232,7 +226,7 @@ def reason(path, model: ActivityModel, *, allow_truncated: bool = False,
                 yield from result.segments
 
             write_facts(facts, header, attrs_iter(), labels_iter(), segments_iter(),
-                        rec_id or recording_id(path), moving=moving_iter())
+                        rec_id or recording_id(path))
         else:
             for _ in labelled():
                 pass
@@ -248,31 +242,31 @@ def reason(path, model: ActivityModel, *, allow_truncated: bool = False,
 
 
 def _refined(attrs, model: ActivityModel, header: Header):
-    """Attribute chunks with their labels and refined Moving, each held back until the onsets after it are known.
+    """Attribute chunks as the onsets refined them, with their labels, each held back until it is final.
 
     A movement recognised at the start of one chunk may give its onset
     frames back into the end of the chunk before (:class:`.onsets.OnsetRefiner`),
     so a chunk is yielded once its frames are final: ``onset_max_back``
-    seconds of frames follow it.
+    seconds of frames follow it. A chunk comes out with the hand attributes
+    the onset stage gave its relabelled frames (every label true of its
+    frame's attributes), the other attributes as computed; everything
+    written downstream (frames CSV, facts, segments, the result) takes them.
     """
-    th = model.rules.thresholds
-    onsets = OnsetRefiner(onset_pairs(model.rules, model.classes), th["onset_floor"],
-                          int(round(th["onset_max_back"] * header.rate_hz)), len(header.hands))
-    pending: deque = deque()                   # (attributes, hand codes, two-hand codes) not final yet
-    final = np.zeros((0, len(header.hands)), np.int64)    # refined hand codes of their first frames
+    H = len(header.hands)
+    onsets = OnsetRefiner.from_rules(model.rules, model.classes, header.rate_hz, H)
+    pending: deque = deque()                   # (attributes, two-hand codes) not final yet
+    final_c = np.zeros((0, H), np.int64)       # refined hand codes and attributes of their first frames
+    final_a = np.zeros((0, 4, H), np.int64)
     for a in chain(attrs, [None]):
         if a is not None:
             hc, bc = model.label_codes(a)
-            pending.append((a, hc, bc))
-            final = np.concatenate([final, onsets.push_chunk(hc, a.speed)])
+            pending.append((a, bc))
+            c, at = onsets.push_chunk(hc, a.speed, hand_attributes(a))
         else:                                  # the recording has ended: every frame is final
-            final = np.concatenate([final, onsets.flush()])
-        while pending and len(final) >= len(pending[0][0]):
-            a0, hc0, bc0 = pending.popleft()
-            refined = final[:len(a0)]
-            # a frame the onset rule gave to a movement is a moving frame: its
-            # written Moving says so, so label and attributes agree
-            moving = a0.moving | (refined != hc0) if len(a0) else a0.moving
-            hc0[:] = refined
-            final = final[len(a0):]
-            yield a0, hc0, bc0, moving
+            c, at = onsets.flush()
+        final_c, final_a = np.concatenate([final_c, c]), np.concatenate([final_a, at])
+        while pending and len(final_c) >= len(pending[0][0]):
+            a0, bc0 = pending.popleft()
+            n = len(a0)
+            yield with_hand_attributes(a0, final_a[:n]), final_c[:n], bc0
+            final_c, final_a = final_c[n:], final_a[n:]

@@ -151,30 +151,3 @@ def test_idle_segment_is_a_rest_not_an_action(tmp_path):
     seg = URIRef(DATA + "rec1/segment/0")
     assert set(g.objects(seg, RDF.type)) == {VR.Segment, VR.Resting}
     assert (seg, DUL.executesTask, None) not in g
-
-
-def test_refined_moving_replaces_the_hand_frames_moving(tmp_path):
-    refined = [~c.moving for c in CHUNKS]            # every hand-frame's Moving flipped
-    p = tmp_path / "f.nt"
-    n = write_facts(p, HEADER, iter(CHUNKS), iter(LABELS), SEGMENTS, rec_id="rec1", moving=iter(refined))
-    assert n == write(tmp_path, "nt")[1]             # the same triples, other values
-    frames, values = read_facts(p)
-    k = 0
-    for c, r in zip(CHUNKS, refined):
-        for j in range(len(c)):
-            for h, hand in enumerate(HEADER.hands):
-                assert values[(k, hand)]["moving"] == bool(r[j, h]) != bool(c.moving[j, h])
-            k += 1
-    # the two-hand Moving is the frame's own, untouched
-    assert frames[3]["moving"] == bool(CHUNKS[1].both_moving[0])
-
-
-def test_refined_moving_must_match_the_chunks(tmp_path):
-    p = tmp_path / "f.nt"
-    with pytest.raises(FactsError, match="refined Moving .* frame 3"):
-        write_facts(p, HEADER, iter(CHUNKS), iter(LABELS), [], rec_id="rec1",
-                    moving=iter([CHUNKS[0].moving]))           # one chunk short
-    with pytest.raises(FactsError, match="refined Moving .* frame 0"):
-        write_facts(p, HEADER, iter(CHUNKS), iter(LABELS), [], rec_id="rec1",
-                    moving=iter([CHUNKS[0].moving[:, :1]]))    # wrong shape
-    assert not p.exists()

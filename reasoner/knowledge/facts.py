@@ -183,7 +183,7 @@ def facts_format(path: str, fmt: str | None) -> str:
 def write_facts(path, header: Header, attributes_iter: Iterable[Attributes],
                 labels_iter: Iterable[Mapping[str, list]] | None,
                 segments: Iterable[Segment] = (), rec_id: str = "demo",
-                fmt: str | None = None, moving: Iterable | None = None) -> int:
+                fmt: str | None = None) -> int:
     """Write a recording's attributes, labels and segments as RDF facts.
 
     Streams over the chunks: memory stays bounded by one chunk. The file is
@@ -197,7 +197,10 @@ def write_facts(path, header: Header, attributes_iter: Iterable[Attributes],
     header : Header
         The recording's hands and objects.
     attributes_iter : iterable of Attributes
-        Consecutive chunks of per-frame attributes.
+        Consecutive chunks of per-frame attributes, the ones the labels were
+        given for: the pipeline passes them as the onset stage rewrote them
+        (:mod:`~vrdemo.reasoner.onsets`), so that every labelled hand-frame's
+        attributes agree with its class.
     labels_iter : iterable of dict or None
         One dict per chunk, channel ("left", "right", "both") -> list of an
         activity name or ``None`` per frame of the chunk. ``None``: no labels.
@@ -207,11 +210,6 @@ def write_facts(path, header: Header, attributes_iter: Iterable[Attributes],
         Names the recording's individuals, ``DATA[rec_id + "/..."]``.
     fmt : {"nt", "ttl"}, optional
         Overrides the extension.
-    moving : iterable of numpy.ndarray, optional
-        One ``(n, H)`` bool array per chunk: the hand-frames' Moving as the
-        stage that labelled them decided it (the onset refinement gives
-        still frames to a movement), written instead of ``chunk.moving`` so
-        that every labelled hand-frame's attributes agree with its class.
 
     Returns
     -------
@@ -235,12 +233,11 @@ def write_facts(path, header: Header, attributes_iter: Iterable[Attributes],
     kind = facts_format(path, fmt)
     with atomic_write(path, "w", newline="\n", buffering=1 << 20) as out:
         n = _write(out, Syntax(kind == "ttl"), header, attributes_iter, labels_iter,
-                   segments, rec_id, moving)
+                   segments, rec_id)
     return n
 
 
-def _write(out, syn: Syntax, header: Header, attributes_iter, labels_iter, segments, rec_id,
-           moving_iter=None) -> int:
+def _write(out, syn: Syntax, header: Header, attributes_iter, labels_iter, segments, rec_id) -> int:
     count = 0
     if syn.turtle:
         out.write(PREFIXES)
@@ -338,16 +335,10 @@ def _write(out, syn: Syntax, header: Header, attributes_iter, labels_iter, segme
             return f'"{i}"^^{_XSD_INTEGER}'
 
     label_chunks = iter(labels_iter) if labels_iter is not None else None
-    moving_chunks = iter(moving_iter) if moving_iter is not None else None
     i0 = 0
     for chunk in attributes_iter:
         n = len(chunk)
         mov = chunk.moving
-        if moving_chunks is not None:
-            mov = next(moving_chunks, None)
-            if mov is None or mov.shape != chunk.moving.shape:
-                raise FactsError(f"refined Moving does not match the attributes' chunk at frame {i0} "
-                                 f"(shape {None if mov is None else mov.shape}, chunk {chunk.moving.shape})")
         labels = next(label_chunks, None) if label_chunks is not None else None
         if label_chunks is not None and labels is None:
             raise FactsError(f"labels end before the attributes (frame {i0})")
