@@ -4,11 +4,15 @@ The facts type each labelled frame with its activity class; HermiT gets one
 individual per distinct (scope, attribute values, class) of a recording's
 frames (MEASURED.md: all frames would take minutes, the distinct ones a few
 seconds) together with the core ontology and the generated definitions.
+The frames CSV of the same pass must agree with the definitions too: the
+onset stage writes the attributes it gave its relabelled frames in both.
 """
 from __future__ import annotations
 
 from collections import Counter
 from pathlib import Path
+
+import csv
 
 import pytest
 from builders import NEEDS_JAVA
@@ -25,16 +29,22 @@ pytestmark = NEEDS_JAVA
 
 
 @pytest.fixture(scope="module")
-def signatures(tmp_path_factory):
-    """Example name -> Counter of the frame signatures of its facts, as `vrdemo reason --facts` writes them."""
-    rules = load_rules()
-    model = load_model(None, rules)
+def written(tmp_path_factory):
+    """Example name -> (facts path, frames CSV path), as `vrdemo reason --facts --frames` writes them."""
+    model = load_model(None, load_rules())
     out = {}
     for path in EXAMPLES:
-        facts = tmp_path_factory.mktemp("facts") / "facts.nt"
-        reason(path, model, facts=facts)
-        out[path.name.split(".")[0]] = frame_signatures(facts, rules)
+        d = tmp_path_factory.mktemp("facts")
+        reason(path, model, facts=d / "facts.nt", frames_csv=d / "frames.csv")
+        out[path.name.split(".")[0]] = (d / "facts.nt", d / "frames.csv")
     return out
+
+
+@pytest.fixture(scope="module")
+def signatures(written):
+    """Example name -> Counter of the frame signatures of its facts."""
+    rules = load_rules()
+    return {name: frame_signatures(facts, rules) for name, (facts, _) in written.items()}
 
 
 def agrees(sig: FrameSignature, rules) -> bool:
@@ -66,11 +76,6 @@ def test_hermit_verdict_follows_the_definitions(signatures):
         assert not consistent([s]), s
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "issue 10: labels contradict their attributes on main. Hand-frames: the onset refinement "
-    "relabels still frames (191 in truss_p3) and the tree labels PutSomethingSomewhere and Reach "
-    "outside their definitions (1,107 in truss_p3); two-hand frames: Approach with ObjectDistance far, "
-    "PinInHole and Revolve NotMove. Remove this mark when the labels agree."))
 def test_facts_of_every_example_are_consistent(signatures):
     """One HermiT run over every example's distinct frames (consistent together iff each is)."""
     rules = load_rules()
@@ -80,3 +85,38 @@ def test_facts_of_every_example_are_consistent(signatures):
            for name, sigs in signatures.items()}
     raise AssertionError(f"HermiT: the examples' facts are inconsistent; frames whose label "
                          f"contradicts its attributes, per example and scope: {bad}")
+
+
+def _csv_values(row, hand):
+    """The hand attribute values of one frames CSV row, as the rules spell them."""
+    return {"Moving": row[f"{hand}_Moving"], "HandState": row[f"{hand}_HandState"],
+            "ObjectInHand": "Something" if row[f"{hand}_ObjectInHand"] else "Null",
+            "ObjectActedOn": "Something" if row[f"{hand}_ObjectActedOn"] else "Null"}
+
+
+def test_every_label_of_the_frames_csv_meets_its_definition(written, signatures):
+    """Each hand label of the CSV is true of the row's attribute values, as in the facts; two-hand
+    labels on the columns the CSV has (it writes no two-hand Moving)."""
+    rules = load_rules()
+    defs = {(a.scope, a.name): a for a in rules.activities}
+    for name, (_, frames) in written.items():
+        hand_frames = both_frames = 0
+        with open(frames, newline="") as f:
+            for row in csv.DictReader(f):
+                for hand in ("left", "right"):
+                    if row[hand]:
+                        act = defs[("hand", row[hand])]
+                        assert act.matches(_csv_values(row, hand)), (name, row["t"], hand, row[hand])
+                        hand_frames += 1
+                if row["both"]:
+                    have = {"ObjectDistance": row["ObjectDistance"], "CollideFlag": row["CollideFlag"],
+                            "ConnectFlag": row["ConnectFlag"]}
+                    assert all(have[a] == v for a, v in defs[("both", row["both"])].when if a in have), \
+                        (name, row["t"], row["both"])
+                    both_frames += 1
+        # the CSV and the facts label as many frames (the same pass, the same attributes)
+        labelled = Counter()
+        for s, n in signatures[name].items():
+            if s.activity is not None:
+                labelled[s.scope] += n
+        assert (hand_frames, both_frames) == (labelled["hand"], labelled["both"]), name

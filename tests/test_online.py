@@ -1,9 +1,11 @@
-"""The streaming recogniser gives the labels and segments of the batch pipeline."""
+"""The streaming recogniser gives the labels, attributes and segments of the batch pipeline."""
+import csv
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from vrdemo.reasoner.attributes import compute_attributes
 from vrdemo.reasoner.tree import load_model
 from vrdemo.reasoner.online import OnlineRecogniser
 from vrdemo.reasoner.pipeline import reason
@@ -38,3 +40,41 @@ def test_online_equals_batch(min_frames):
     assert np.array_equal([x.line for x in labels], res.line)
     if min_frames > 1:                    # the smoothing merged some short runs
         assert len(res.segments) < len(reason(path, model).segments)
+
+
+def test_online_and_batch_write_the_same_refined_attributes(tmp_path):
+    """The hand attributes of every frame, as the onset stage rewrote them, are the same online and in
+    the batch pipeline's result and frames CSV; some differ from the computed ones (the onsets moved)."""
+    rules = load_rules()
+    model = load_model(None, rules)
+    path = EXAMPLES / "truss_p3.jsonl.gz"
+    res = reason(path, model, frames_csv=tmp_path / "frames.csv")
+    rec = open_recording(path)
+    online = OnlineRecogniser(rec.header, model)
+    labels = []
+    for c in rec.chunks():
+        labels += online.push_chunk(c)[0]
+    labels += online.flush()[0]
+    assert np.array_equal([x.in_hand for x in labels], res.in_hand)
+    assert np.array_equal([x.acted_on for x in labels], res.acted_on)
+    ids = [o.id for o in rec.header.objects]
+    with open(tmp_path / "frames.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == len(labels)
+    for row, x in zip(rows, labels):
+        for h, hand in enumerate(rec.header.hands):
+            assert row[f"{hand}_Moving"] == ("Move" if x.moving[h] else "NotMove")
+            assert row[f"{hand}_HandState"] == ("Close" if x.closed[h] else "Open")
+            assert row[f"{hand}_ObjectInHand"] == (ids[x.in_hand[h]] if x.in_hand[h] >= 0 else "")
+            assert row[f"{hand}_ObjectActedOn"] == (ids[x.acted_on[h]] if x.acted_on[h] >= 0 else "")
+    raw = list(compute_attributes(rec.header, open_recording(path).chunks(), rules.thresholds))
+    raw_acted = np.concatenate([a.acted_on for a in raw])
+    raw_moving = np.concatenate([a.moving for a in raw])
+    changed = (raw_acted != res.acted_on).any(axis=1) | (raw_moving != [x.moving for x in labels]).any(axis=1)
+    assert changed.sum() > 0
+    # only onset frames change: each one is a frame the stage relabelled, which now moves
+    reach = model.classes.index("Reach")
+    for k in np.flatnonzero((raw_acted != res.acted_on).any(axis=1)):
+        for h in range(len(rec.header.hands)):
+            if raw_acted[k, h] != res.acted_on[k, h]:
+                assert res.hand_codes[k, h] == reach and labels[k].moving[h] and raw_acted[k, h] == -1

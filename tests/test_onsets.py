@@ -1,18 +1,26 @@
-"""The onset stage: one step, run over chunks or frame by frame, gives the same labels."""
+"""The onset stage: one step, run over chunks or frame by frame, gives the same labels and attributes."""
+import itertools
+
 import numpy as np
 import pytest
 
-from vrdemo.reasoner.onsets import OnsetRefiner, onset_pairs, refine_onsets
+from vrdemo.reasoner.onsets import HAND_FIELDS, OnsetRefiner, onset_pairs, onset_takes, refine_onsets
 from vrdemo.reasoner.rules import load_rules
-from vrdemo.reasoner.tree import load_model
+from vrdemo.reasoner.tree import TRUE_VALUE, load_model
 
 PAIRS = {0: {1, 2}, 3: {4}}
+TAKES = {1: (1, 0, 1, 0), 2: (1, -1, 0, -1), 4: (1, 1, -1, 1)}
+OBJECT_ROWS = [k for k, (_, f) in enumerate(HAND_FIELDS) if f in ("in_hand", "acted_on")]
 
 
-def reference(codes, speed, pairs, floor, max_back):
-    """The rule written plainly over a whole recording (one hand): walk back from each onset."""
+def reference(codes, speed, attrs, pairs, takes, floor, max_back):
+    """The rule written plainly over a whole recording (one hand): walk back from each onset.
+
+    ``attrs`` (n, 4): a relabelled frame takes ``takes[y]`` (-1 nothing; an
+    object row's 1 the onset frame's object unless it has one).
+    """
     orig = codes.copy()
-    out = codes.copy()
+    out, att = codes.copy(), attrs.copy()
     for k in range(1, len(out)):
         x, y = int(orig[k - 1]), int(orig[k])
         if x == y or y not in pairs.get(x, ()):
@@ -20,58 +28,87 @@ def reference(codes, speed, pairs, floor, max_back):
         j = k - 1
         while j >= max(0, k - max_back) and out[j] == x and floor < speed[j] < speed[j + 1]:
             out[j] = y
+            for r, v in enumerate(takes.get(y, (1, -1, -1, -1))):
+                if r in OBJECT_ROWS:
+                    if v == 0:
+                        att[j, r] = -1
+                    elif v == 1 and att[j, r] < 0:
+                        att[j, r] = attrs[k, r]
+                elif v >= 0:
+                    att[j, r] = v
             j -= 1
-    return out
+    return out, att
 
 
 def sample(n, rng):
-    """Runs of still and moving activities, speeds that rise and fall."""
+    """Runs of still and moving activities, speeds that rise and fall, attributes of each run."""
     codes = np.repeat(rng.integers(0, 5, n // 4 + 1), rng.integers(1, 9, n // 4 + 1))[:n]
     codes = np.concatenate([codes, np.zeros(max(0, n - len(codes)), int)])
     speed = np.abs(np.cumsum(rng.normal(0, 0.01, n))) + rng.uniform(0, 0.004, n)
-    return np.stack([codes, codes[::-1]], 1), np.stack([speed, speed[::-1]], 1)
+    attrs = np.stack([rng.integers(0, 2, n), rng.integers(-1, 4, n), rng.integers(-1, 4, n),
+                      rng.integers(0, 2, n)], 1)
+    return (np.stack([codes, codes[::-1]], 1), np.stack([speed, speed[::-1]], 1),
+            np.stack([attrs, attrs[::-1]], 2))
 
 
 @pytest.mark.parametrize("max_back", [0, 1, 4, 9])
 def test_chunks_and_frames_give_the_plain_rule(max_back):
     rng = np.random.default_rng(5)
-    codes, speed = sample(600, rng)
-    want = np.stack([reference(codes[:, h], speed[:, h], PAIRS, 0.005, max_back) for h in range(2)], 1)
+    codes, speed, attrs = sample(600, rng)
+    plain = [reference(codes[:, h], speed[:, h], attrs[:, :, h], PAIRS, TAKES, 0.005, max_back) for h in range(2)]
+    want, want_a = np.stack([p[0] for p in plain], 1), np.stack([p[1] for p in plain], 2)
     assert (want != codes).any() or max_back == 0      # some onsets are moved
-    assert np.array_equal(refine_onsets(codes, speed, PAIRS, 0.005, max_back), want)
+    assert (want_a != attrs).any() or max_back == 0    # and their attributes rewritten
+    got = refine_onsets(codes, speed, attrs, PAIRS, TAKES, 0.005, max_back)
+    assert np.array_equal(got[0], want) and np.array_equal(got[1], want_a)
     # chunks of random sizes
-    r = OnsetRefiner(PAIRS, 0.005, max_back, 2)
-    got, s = [], 0
+    r = OnsetRefiner(PAIRS, 0.005, max_back, 2, TAKES)
+    got_c, got_a, s = [], [], 0
     while s < len(codes):
         e = s + int(rng.integers(1, 40))
-        got.append(r.push_chunk(codes[s:e], speed[s:e]))
+        c, a = r.push_chunk(codes[s:e], speed[s:e], attrs[s:e])
+        got_c.append(c)
+        got_a.append(a)
         s = e
-    got.append(r.flush())
-    assert np.array_equal(np.concatenate(got), want)
+    c, a = r.flush()
+    assert np.array_equal(np.concatenate(got_c + [c]), want)
+    assert np.array_equal(np.concatenate(got_a + [a]), want_a)
     # one frame at a time: each frame comes out max_back frames later
-    r = OnsetRefiner(PAIRS, 0.005, max_back, 2)
-    out = []
+    r = OnsetRefiner(PAIRS, 0.005, max_back, 2, TAKES)
+    out_c, out_a = [], []
     for i in range(len(codes)):
-        f = r.push(codes[i].tolist(), speed[i].tolist())
+        f = r.push(codes[i].tolist(), speed[i].tolist(), attrs[i].tolist())
         assert (f is None) == (i < max_back)
         if f is not None:
-            out.append(f)
-    assert len(out) == len(codes) - max_back
-    out += r.flush().tolist()
-    assert np.array_equal(np.array(out), want)
+            out_c.append(f[0])
+            out_a.append(f[1])
+    assert len(out_c) == len(codes) - max_back
+    c, a = r.flush()
+    assert np.array_equal(np.array(out_c + c.tolist()), want)
+    assert np.array_equal(np.array(out_a + a.tolist()), want_a)
 
 
 def test_a_movement_takes_back_its_rising_frames_only():
     codes = np.array([[3]] * 8 + [[4]] * 3)
     speed = np.array([[0.02], [0.01], [0.001], [0.006], [0.007], [0.009], [0.012], [0.02],
                       [0.05], [0.06], [0.07]])
-    got = refine_onsets(codes, speed, PAIRS, 0.005, max_back=10)[:, 0].tolist()
+    attrs = np.zeros((11, 4, 1), np.int64)
+    attrs[:, 1] = attrs[:, 2] = -1
+    attrs[8:, 0], attrs[8:, 1] = 1, 2                  # the movement moves, holding object 2
+
+    def refined(pairs, max_back):
+        c, a = refine_onsets(codes, speed, attrs, pairs, TAKES, 0.005, max_back)
+        return c[:, 0].tolist(), a[:, :, 0].tolist()
+
     # back from the onset (frame 8) while the speed falls and stays over the floor: 7..3
+    got, att = refined(PAIRS, 10)
     assert got == [3, 3, 3, 4, 4, 4, 4, 4, 4, 4, 4]
-    got = refine_onsets(codes, speed, PAIRS, 0.005, max_back=2)[:, 0].tolist()
-    assert got == [3] * 6 + [4] * 5
+    # the relabelled frames move and hold the movement's object (TAKES[4]), the others are as given
+    assert att[3:8] == [[1, 2, -1, 1]] * 5 and att[:3] == [[0, -1, -1, 0]] * 3 and att[8:] == attrs[8:, :, 0].tolist()
+    got, att = refined(PAIRS, 2)
+    assert got == [3] * 6 + [4] * 5 and att[6:8] == [[1, 2, -1, 1]] * 2 and att[5] == [0, -1, -1, 0]
     # no pair: nothing moves
-    assert refine_onsets(codes, speed, {0: {1}}, 0.005, 10).tolist() == codes.tolist()
+    assert refined({0: {1}}, 10) == (codes[:, 0].tolist(), attrs[:, :, 0].tolist())
 
 
 def test_the_packaged_rules_pair_still_and_moving_activities():
@@ -82,3 +119,60 @@ def test_the_packaged_rules_pair_still_and_moving_activities():
     assert "Reach" in named["Idle"] and "PutSomethingSomewhere" in named["Take"]
     for s, ms in pairs.items():
         assert s not in ms
+
+
+def _values(column):
+    """The attribute values of one frame's column (rows of HAND_FIELDS), as the rules spell them."""
+    rules = load_rules()
+    out = {}
+    for (att, _), v in zip(HAND_FIELDS, column):
+        true = TRUE_VALUE[att]
+        false = next(x for x in rules.attribute(att).values if x != true)
+        out[att] = true if (v >= 0 if att.startswith("Object") else v == 1) else false
+    return out
+
+
+def test_a_relabelled_frame_meets_its_new_definition():
+    """For every pair of the packaged rules and every still frame the tree could label x: after the
+    onset it meets y's definition, and an object it takes is the one of y's first frame."""
+    rules = load_rules()
+    classes = load_model(None, rules).classes
+    pairs, takes = onset_pairs(rules, classes), onset_takes(rules, classes)
+    defs = {a.name: a for a in rules.activities_for("hand")}
+    checked = 0
+    for x, ys in pairs.items():
+        for y in ys:
+            dx, dy = defs[classes[x]], defs[classes[y]]
+            for bits in itertools.product((0, 1), repeat=4):
+                still = [b if r not in OBJECT_ROWS else (5 if b else -1) for r, b in enumerate(bits)]
+                if not dx.matches(_values(still)):
+                    continue
+                for bits_y in itertools.product((0, 1), repeat=4):
+                    first = [b if r not in OBJECT_ROWS else (7 if b else -1) for r, b in enumerate(bits_y)]
+                    if not dy.matches(_values(first)) or first[0] != 1:    # the movement moves
+                        continue
+                    attrs = np.array([still, still, first], np.int64)[:, :, None]
+                    c, a = refine_onsets(np.array([[x], [x], [y]]), np.array([[0.0], [0.01], [0.05]]), attrs,
+                                         pairs, takes, 0.005, 5)
+                    assert c[:, 0].tolist() == [x, y, y]
+                    got = a[1, :, 0].tolist()
+                    assert dy.matches(_values(got)), (classes[x], classes[y], still, got)
+                    assert got[0] == 1                                      # it moves
+                    for r in OBJECT_ROWS:              # its own object, the movement's, or Null
+                        assert got[r] in (still[r], first[r])
+                        if still[r] >= 0 and got[r] >= 0:
+                            assert got[r] == still[r]  # an object it had is kept
+                    assert a[0, :, 0].tolist() == still                     # the frame at rest is untouched
+                    checked += 1
+    assert checked >= 3                                     # Idle->Reach, Idle->Release, Take->Put at least
+
+
+def test_a_frame_given_to_a_reach_acts_on_the_reach_object():
+    rules = load_rules()
+    classes = load_model(None, rules).classes
+    idle, reach = classes.index("Idle"), classes.index("Reach")
+    attrs = np.array([[0, -1, -1, 0], [0, -1, -1, 0], [1, -1, 4, 0], [1, -1, 4, 0]], np.int64)[:, :, None]
+    c, a = refine_onsets(np.array([[idle], [idle], [reach], [reach]]), np.array([[0.0], [0.01], [0.05], [0.1]]),
+                         attrs, onset_pairs(rules, classes), onset_takes(rules, classes), 0.005, 5)
+    assert c[:, 0].tolist() == [idle, reach, reach, reach]
+    assert a[1, :, 0].tolist() == [1, -1, 4, 0]           # Move, Null, the reach's object 4, Open
