@@ -91,8 +91,7 @@ class OnlineRecogniser:
         segs = self.seg.push(t, hc, bc, ih, ao)
         names = self.names
         return FrameLabels(line, t, tuple(names[c] if c >= 0 else None for c in hc),
-                           names[bc] if bc >= 0 else None, tuple(bool(m) for m in mv), tuple(ih),
-                           tuple(ao), tuple(bool(c) for c in cl)), segs
+                           names[bc] if bc >= 0 else None, tuple(mv), tuple(ih), tuple(ao), tuple(cl)), segs
 
     def _run(self, attrs, flush: bool):
         labels, segs = [], []
@@ -107,8 +106,7 @@ class OnlineRecogniser:
             if done is not None:
                 final.append(done)
         if flush:
-            codes, at = onsets.flush()
-            final += zip(codes.tolist(), at.tolist())
+            final += onsets.flush_frames()
         for codes, at in final:
             lab, s = self._finish(self.held.popleft(), codes, at)
             labels.append(lab)

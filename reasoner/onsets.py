@@ -129,13 +129,13 @@ def onset_step(codes, speed, attrs, i, prev, match, take, floor, max_back):
     for the frames of a chunk, in arrays.
     """
     C = len(match)
-    R = len(take[0]) if C else 0
     lim = max(0, i - max_back)
     for h in range(len(prev)):
         y = codes[i][h]
         x = prev[h]
         prev[h] = y
         if x != y and 0 <= x < C and 0 <= y < C and match[x][y]:
+            R = len(take[y])
             j = i - 1
             while j >= lim and codes[j][h] == x and speed[j][h] > floor and speed[j][h] < speed[j + 1][h]:
                 codes[j][h] = y
@@ -185,7 +185,10 @@ class OnsetRefiner:
         for y, t in (takes or {}).items():
             if y < size:
                 self.take[y] = t
-        self._match, self._take = self.match.tolist(), self.take.tolist()
+        self._match = self.match.tolist()
+        # the frame-at-a-time form keeps Moving and HandState as bools, as the attributes give them
+        self._take = [[v if r in _OBJECT_ROWS or v < 0 else bool(v) for r, v in enumerate(row)]
+                      for row in self.take.tolist()]
         self.floor, self.max_back, self.H = float(floor), int(max_back), hands
         self.codes: list = []         # the frames not final yet (the last max_back at most)
         self.speed: list = []
@@ -233,6 +236,13 @@ class OnsetRefiner:
         attrs = np.array(self.attrs, np.int64).reshape(-1, len(HAND_FIELDS), self.H)
         self.codes, self.speed, self.attrs = [], [], []
         return codes, attrs
+
+    def flush_frames(self) -> list[tuple[list, list]]:
+        """:meth:`flush` in the form :meth:`push` gives a frame: ``(codes, attrs)`` lists, one per frame."""
+        codes, attrs = self.flush()
+        flags = [r not in _OBJECT_ROWS for r in range(len(HAND_FIELDS))]
+        return [(c, [list(map(bool, row)) if flag else row for flag, row in zip(flags, a)])
+                for c, a in zip(codes.tolist(), attrs.tolist())]
 
 
 def refine_onsets(codes: np.ndarray, speed: np.ndarray, attrs: np.ndarray, pairs: dict[int, set[int]],

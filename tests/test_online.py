@@ -55,6 +55,7 @@ def test_online_and_batch_write_the_same_refined_attributes(tmp_path):
     for c in rec.chunks():
         labels += online.push_chunk(c)[0]
     labels += online.flush()[0]
+    assert all(type(v) is bool for x in labels for v in x.moving + x.closed)     # flushed frames too
     assert np.array_equal([x.in_hand for x in labels], res.in_hand)
     assert np.array_equal([x.acted_on for x in labels], res.acted_on)
     ids = [o.id for o in rec.header.objects]
