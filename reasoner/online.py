@@ -86,8 +86,11 @@ class OnlineRecogniser:
         return hc, bc, [list(mv), list(ih), list(ao), list(cl)], a.speed
 
     def _finish(self, item, hc, attrs) -> tuple[FrameLabels, list[Segment]]:
-        line, t, bc = item
+        line, t, bc, pair = item
         mv, ih, ao, cl = attrs
+        if pair is not None and any(mv) != pair[0]:
+            # the onset stage made a hand move: the pair's Moving is its hands' (either moves)
+            bc = self.both_table[both_code(True, *pair[1:])]
         segs = self.seg.push(t, hc, bc, ih, ao)
         names = self.names
         return FrameLabels(line, t, tuple(names[c] if c >= 0 else None for c in hc),
@@ -101,7 +104,8 @@ class OnlineRecogniser:
         final = []                        # hand codes and attributes of the frames whose onsets are known
         for a in attrs:
             hc, bc, at, sp = self._codes(a)
-            self.held.append((a.line, a.t, bc))
+            pair = (a.both_moving, a.close, a.collide, a.connect) if a.both_valid else None
+            self.held.append((a.line, a.t, bc, pair))
             done = onsets.push(hc, sp, at)
             if done is not None:
                 final.append(done)

@@ -71,8 +71,12 @@ def hand_attributes(a: Attributes) -> np.ndarray:
 
 
 def with_hand_attributes(a: Attributes, attrs: np.ndarray) -> Attributes:
-    """The chunk ``a`` with its hand attributes replaced by ``attrs`` (as :func:`hand_attributes`)."""
-    return replace(a, **{f: attrs[:, k].astype(getattr(a, f).dtype) for k, (_, f) in enumerate(HAND_FIELDS)})
+    """The chunk ``a`` with its hand attributes replaced by ``attrs`` (as :func:`hand_attributes`).
+
+    The pair's Moving follows the hands' (either moves, as the attributes define it).
+    """
+    fields = {f: attrs[:, k].astype(getattr(a, f).dtype) for k, (_, f) in enumerate(HAND_FIELDS)}
+    return replace(a, **fields, both_moving=fields["moving"].any(axis=1))
 
 
 def onset_pairs(rules: Rules, classes: list[str]) -> dict[int, set[int]]:

@@ -249,24 +249,26 @@ def _refined(attrs, model: ActivityModel, header: Header):
     so a chunk is yielded once its frames are final: ``onset_max_back``
     seconds of frames follow it. A chunk comes out with the hand attributes
     the onset stage gave its relabelled frames (every label true of its
-    frame's attributes), the other attributes as computed; everything
-    written downstream (frames CSV, facts, segments, the result) takes them.
+    frame's attributes), the pair's Moving following its hands', and the
+    model's two-hand labels of these attributes; everything written
+    downstream (frames CSV, facts, segments, the result) takes them.
     """
     H = len(header.hands)
     onsets = OnsetRefiner.from_rules(model.rules, model.classes, header.rate_hz, H)
-    pending: deque = deque()                   # (attributes, two-hand codes) not final yet
+    pending: deque = deque()                   # attributes not final yet
     final_c = np.zeros((0, H), np.int64)       # refined hand codes and attributes of their first frames
     final_a = np.zeros((0, 4, H), np.int64)
     for a in chain(attrs, [None]):
         if a is not None:
-            hc, bc = model.label_codes(a)
-            pending.append((a, bc))
+            hc, _ = model.label_codes(a)
+            pending.append(a)
             c, at = onsets.push_chunk(hc, a.speed, hand_attributes(a))
         else:                                  # the recording has ended: every frame is final
             c, at = onsets.flush()
         final_c, final_a = np.concatenate([final_c, c]), np.concatenate([final_a, at])
-        while pending and len(final_c) >= len(pending[0][0]):
-            a0, bc0 = pending.popleft()
+        while pending and len(final_c) >= len(pending[0]):
+            a0 = pending.popleft()
             n = len(a0)
-            yield with_hand_attributes(a0, final_a[:n]), final_c[:n], bc0
+            a0 = with_hand_attributes(a0, final_a[:n])
+            yield a0, final_c[:n], model.label_codes(a0)[1]
             final_c, final_a = final_c[n:], final_a[n:]

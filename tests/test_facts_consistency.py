@@ -18,10 +18,12 @@ import pytest
 from builders import NEEDS_JAVA
 
 from vrdemo.reasoner.knowledge import owl  # noqa: F401 (a broken OWL adapter must fail these tests)
+from vrdemo.reasoner.knowledge.namespace import VR
 from vrdemo.reasoner.knowledge.naming import class_name
 from vrdemo.reasoner.knowledge.signatures import FrameSignature, consistent, frame_signatures
 from vrdemo.reasoner.pipeline import reason
 from vrdemo.reasoner.rules import load_rules
+from vrdemo.reasoner.tree import code_of
 from vrdemo.reasoner.tree.persist import load_model
 
 EXAMPLES = sorted((Path(__file__).parent.parent / "sim" / "examples").glob("*.jsonl.gz"))
@@ -120,3 +122,37 @@ def test_every_label_of_the_frames_csv_meets_its_definition(written, signatures)
             if s.activity is not None:
                 labelled[s.scope] += n
         assert (hand_frames, both_frames) == (labelled["hand"], labelled["both"]), name
+
+
+def test_the_model_labels_every_written_frame_as_it_is_labelled(signatures):
+    """A frame the onset stage relabelled carries attributes the trees label the same way: its written
+    combination and its written class are the model's (two-hand frames too, no activity included)."""
+    rules = load_rules()
+    model = load_model(None, rules)
+    names = {scope: [class_name(scope, c, rules) for c in model.classes] + [None] for scope in ("hand", "both")}
+    for name, sigs in signatures.items():
+        for s in sigs:
+            values = s.values()
+            if len(values) < 4:                 # a frame with no two-hand attributes
+                continue
+            assert names[s.scope][model.code_tables[s.scope][code_of(s.scope, values)]] == s.activity, (name, s)
+
+
+def test_the_pairs_moving_is_its_hands(written):
+    """Where both hands hold parts, the frame's Moving is Move exactly when a hand-frame's is (either
+    moves), after the onset stage made some hands move."""
+    moving_p, hand_frame_p = f"<{VR.moving}>", f"<{VR.handFrame}>"
+    move = f"<{VR.Moving_Move}>"
+    for name, (facts, _) in written.items():
+        moving, parts = {}, {}
+        with open(facts, encoding="utf-8") as f:
+            for line in f:
+                s, p, o = line.rstrip(" .\n").split(" ", 2)
+                if p == moving_p:
+                    moving[s] = o == move
+                elif p == hand_frame_p:
+                    parts.setdefault(s, []).append(o)
+        pairs = [fr for fr in parts if fr in moving]
+        assert pairs, name                      # both hands hold parts somewhere
+        for fr in pairs:
+            assert moving[fr] == any(moving[hf] for hf in parts[fr]), (name, fr)
