@@ -71,7 +71,7 @@ class OnlineRecogniser:
                              min_frames)
         self.hand_table = model.code_tables["hand"].tolist()
         self.both_table = model.code_tables["both"].tolist()
-        self.names = model.classes
+        self.names = model.classes + [None]     # code -1 (no activity) picks None
         self.onsets = OnsetRefiner.from_rules(model.rules, model.classes, header.rate_hz, len(header.hands))
         self.held: deque = deque()        # frames waiting for their onset decision
 
@@ -85,16 +85,15 @@ class OnlineRecogniser:
             bc = -1
         return hc, bc, [list(mv), list(ih), list(ao), list(cl)], a.speed
 
-    def _finish(self, item, hc, attrs) -> tuple[FrameLabels, list[Segment]]:
-        line, t, bc, pair = item
+    def _finish(self, a, bc, hc, attrs) -> tuple[FrameLabels, list[Segment]]:
         mv, ih, ao, cl = attrs
-        if pair is not None and any(mv) != pair[0]:
+        if a.both_valid and any(mv) != a.both_moving:
             # the onset stage made a hand move: the pair's Moving is its hands' (either moves)
-            bc = self.both_table[both_code(True, *pair[1:])]
-        segs = self.seg.push(t, hc, bc, ih, ao)
+            bc = self.both_table[both_code(True, a.close, a.collide, a.connect)]
+        segs = self.seg.push(a.t, hc, bc, ih, ao)
         names = self.names
-        return FrameLabels(line, t, tuple(names[c] if c >= 0 else None for c in hc),
-                           names[bc] if bc >= 0 else None, tuple(mv), tuple(ih), tuple(ao), tuple(cl)), segs
+        return FrameLabels(a.line, a.t, tuple(map(names.__getitem__, hc)), names[bc],
+                           tuple(mv), tuple(ih), tuple(ao), tuple(cl)), segs
 
     def _run(self, attrs, flush: bool):
         labels, segs = [], []
@@ -104,15 +103,14 @@ class OnlineRecogniser:
         final = []                        # hand codes and attributes of the frames whose onsets are known
         for a in attrs:
             hc, bc, at, sp = self._codes(a)
-            pair = (a.both_moving, a.close, a.collide, a.connect) if a.both_valid else None
-            self.held.append((a.line, a.t, bc, pair))
+            self.held.append((a, bc))
             done = onsets.push(hc, sp, at)
             if done is not None:
                 final.append(done)
         if flush:
             final += onsets.flush_frames()
         for codes, at in final:
-            lab, s = self._finish(self.held.popleft(), codes, at)
+            lab, s = self._finish(*self.held.popleft(), codes, at)
             labels.append(lab)
             segs += s
         return labels, segs
