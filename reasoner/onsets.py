@@ -23,6 +23,14 @@ activity's name:
   frame. A frame relabelled Reach thus acts on the object the Reach acts on,
   as Reach's definition (ObjectActedOn Something) requires.
 
+The pair's Moving is its hands' (either moves), so where a hand now moves the
+two-hand attributes change too, and the batch pipeline and the online
+recogniser take the model's two-hand label of them (:func:`with_hand_attributes`
+sets the pair's Moving; a pause far apart that a hand leaves is then no
+two-hand Idle). Why: the facts type every frame with its activity class, and
+a label its attributes contradict makes the ontology inconsistent (HermiT
+judges every example's facts, tests/test_facts_consistency.py).
+
 The attributes are those of paper table 1 in the rows of :data:`HAND_FIELDS`,
 an array ``(frames, 4, hands)`` of ints (Moving and HandState 0/1, the
 objects an index, -1 Null): :func:`hand_attributes` makes it from an

@@ -21,7 +21,7 @@ import numpy as np
 
 from .atomic import AtomicFile
 from .attributes import AttributeEngine, compute_attributes
-from .onsets import OnsetRefiner, hand_attributes, with_hand_attributes
+from .onsets import HAND_FIELDS, OnsetRefiner, hand_attributes, with_hand_attributes
 from .tree import ActivityModel
 from .recording import open_recording
 from .records import Header, ReadReport, Segment
@@ -257,7 +257,7 @@ def _refined(attrs, model: ActivityModel, header: Header):
     onsets = OnsetRefiner.from_rules(model.rules, model.classes, header.rate_hz, H)
     pending: deque = deque()                   # attributes not final yet
     final_c = np.zeros((0, H), np.int64)       # refined hand codes and attributes of their first frames
-    final_a = np.zeros((0, 4, H), np.int64)
+    final_a = np.zeros((0, len(HAND_FIELDS), H), np.int64)
     for a in chain(attrs, [None]):
         if a is not None:
             hc, _ = model.label_codes(a)
