@@ -4,20 +4,26 @@ The facts type each labelled frame with its activity class; HermiT gets one
 individual per distinct (scope, attribute values, class) of a recording's
 frames (MEASURED.md: all frames would take minutes, the distinct ones a few
 seconds) together with the core ontology and the generated definitions.
+The frames CSV of the same pass must agree with the definitions too: the
+onset stage writes the attributes it gave its relabelled frames in both.
 """
 from __future__ import annotations
 
 from collections import Counter
 from pathlib import Path
 
+import csv
+
 import pytest
 from builders import NEEDS_JAVA
 
 from vrdemo.reasoner.knowledge import owl  # noqa: F401 (a broken OWL adapter must fail these tests)
+from vrdemo.reasoner.knowledge.namespace import VR
 from vrdemo.reasoner.knowledge.naming import class_name
 from vrdemo.reasoner.knowledge.signatures import FrameSignature, consistent, frame_signatures
 from vrdemo.reasoner.pipeline import reason
 from vrdemo.reasoner.rules import load_rules
+from vrdemo.reasoner.tree import code_of
 from vrdemo.reasoner.tree.persist import load_model
 
 EXAMPLES = sorted((Path(__file__).parent.parent / "sim" / "examples").glob("*.jsonl.gz"))
@@ -25,16 +31,22 @@ pytestmark = NEEDS_JAVA
 
 
 @pytest.fixture(scope="module")
-def signatures(tmp_path_factory):
-    """Example name -> Counter of the frame signatures of its facts, as `vrdemo reason --facts` writes them."""
-    rules = load_rules()
-    model = load_model(None, rules)
+def written(tmp_path_factory):
+    """Example name -> (facts path, frames CSV path), as `vrdemo reason --facts --frames` writes them."""
+    model = load_model(None, load_rules())
     out = {}
     for path in EXAMPLES:
-        facts = tmp_path_factory.mktemp("facts") / "facts.nt"
-        reason(path, model, facts=facts)
-        out[path.name.split(".")[0]] = frame_signatures(facts, rules)
+        d = tmp_path_factory.mktemp("facts")
+        reason(path, model, facts=d / "facts.nt", frames_csv=d / "frames.csv")
+        out[path.name.split(".")[0]] = (d / "facts.nt", d / "frames.csv")
     return out
+
+
+@pytest.fixture(scope="module")
+def signatures(written):
+    """Example name -> Counter of the frame signatures of its facts."""
+    rules = load_rules()
+    return {name: frame_signatures(facts, rules) for name, (facts, _) in written.items()}
 
 
 def agrees(sig: FrameSignature, rules) -> bool:
@@ -66,11 +78,6 @@ def test_hermit_verdict_follows_the_definitions(signatures):
         assert not consistent([s]), s
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "issue 10: labels contradict their attributes on main. Hand-frames: the onset refinement "
-    "relabels still frames (191 in truss_p3) and the tree labels PutSomethingSomewhere and Reach "
-    "outside their definitions (1,107 in truss_p3); two-hand frames: Approach with ObjectDistance far, "
-    "PinInHole and Revolve NotMove. Remove this mark when the labels agree."))
 def test_facts_of_every_example_are_consistent(signatures):
     """One HermiT run over every example's distinct frames (consistent together iff each is)."""
     rules = load_rules()
@@ -80,3 +87,72 @@ def test_facts_of_every_example_are_consistent(signatures):
            for name, sigs in signatures.items()}
     raise AssertionError(f"HermiT: the examples' facts are inconsistent; frames whose label "
                          f"contradicts its attributes, per example and scope: {bad}")
+
+
+def _csv_values(row, hand):
+    """The hand attribute values of one frames CSV row, as the rules spell them."""
+    return {"Moving": row[f"{hand}_Moving"], "HandState": row[f"{hand}_HandState"],
+            "ObjectInHand": "Something" if row[f"{hand}_ObjectInHand"] else "Null",
+            "ObjectActedOn": "Something" if row[f"{hand}_ObjectActedOn"] else "Null"}
+
+
+def test_every_label_of_the_frames_csv_meets_its_definition(written, signatures):
+    """Each hand label of the CSV is true of the row's attribute values, as in the facts; two-hand
+    labels on the columns the CSV has (it writes no two-hand Moving)."""
+    rules = load_rules()
+    defs = {(a.scope, a.name): a for a in rules.activities}
+    for name, (_, frames) in written.items():
+        hand_frames = both_frames = 0
+        with open(frames, newline="") as f:
+            for row in csv.DictReader(f):
+                for hand in ("left", "right"):
+                    if row[hand]:
+                        act = defs[("hand", row[hand])]
+                        assert act.matches(_csv_values(row, hand)), (name, row["t"], hand, row[hand])
+                        hand_frames += 1
+                if row["both"]:
+                    have = {"ObjectDistance": row["ObjectDistance"], "CollideFlag": row["CollideFlag"],
+                            "ConnectFlag": row["ConnectFlag"]}
+                    assert all(have[a] == v for a, v in defs[("both", row["both"])].when if a in have), \
+                        (name, row["t"], row["both"])
+                    both_frames += 1
+        # the CSV and the facts label as many frames (the same pass, the same attributes)
+        labelled = Counter()
+        for s, n in signatures[name].items():
+            if s.activity is not None:
+                labelled[s.scope] += n
+        assert (hand_frames, both_frames) == (labelled["hand"], labelled["both"]), name
+
+
+def test_the_model_labels_every_written_frame_as_it_is_labelled(signatures):
+    """A frame the onset stage relabelled carries attributes the trees label the same way: its written
+    combination and its written class are the model's (two-hand frames too, no activity included)."""
+    rules = load_rules()
+    model = load_model(None, rules)
+    names = {scope: [class_name(scope, c, rules) for c in model.classes] + [None] for scope in ("hand", "both")}
+    for name, sigs in signatures.items():
+        for s in sigs:
+            values = s.values()
+            if len(values) < 4:                 # a frame with no two-hand attributes
+                continue
+            assert names[s.scope][model.code_tables[s.scope][code_of(s.scope, values)]] == s.activity, (name, s)
+
+
+def test_the_pairs_moving_is_its_hands(written):
+    """Where both hands hold parts, the frame's Moving is Move exactly when a hand-frame's is (either
+    moves), after the onset stage made some hands move."""
+    moving_p, hand_frame_p = f"<{VR.moving}>", f"<{VR.handFrame}>"
+    move = f"<{VR.Moving_Move}>"
+    for name, (facts, _) in written.items():
+        moving, parts = {}, {}
+        with open(facts, encoding="utf-8") as f:
+            for line in f:
+                s, p, o = line.rstrip(" .\n").split(" ", 2)
+                if p == moving_p:
+                    moving[s] = o == move
+                elif p == hand_frame_p:
+                    parts.setdefault(s, []).append(o)
+        pairs = [fr for fr in parts if fr in moving]
+        assert pairs, name                      # both hands hold parts somewhere
+        for fr in pairs:
+            assert moving[fr] == any(moving[hf] for hf in parts[fr]), (name, fr)
