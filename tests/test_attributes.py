@@ -225,3 +225,19 @@ def test_parts_without_connectors_are_as_far_apart_as_their_centres():
     assert not a["connect"].any()
     for k in a:
         assert np.array_equal(a[k], s[k], equal_nan=True), k
+
+
+@pytest.mark.parametrize("gap,touch", [(0.004, True), (0.006, False), (-0.001, True)])
+def test_derived_collide_flag_is_boxes_nearer_than_contact_margin(gap, touch):
+    # the rod (0.02 x 0.02 x 0.30) stands under the node (0.05 cube) with `gap` metres between
+    # their faces; no `contacts` field, so the Collide-flag is derived with contact_margin
+    assert TH["contact_margin"] == pytest.approx(0.005)
+    n = 3
+    node = np.array([0.4, 0.0, 1.0])
+    op = np.zeros((n, 2, 3))
+    op[:, 1] = node
+    op[:, 0] = node - [0, 0, 0.025 + gap + 0.15]
+    hp = np.zeros((n, 2, 3))
+    hp[:, 0], hp[:, 1] = op[:, 0], node + [0.0, 0.03, 0.0]
+    a = batch(scene(n, hp, grip=np.ones((n, 2), int), obj_pos=op, held=[(1, 0)] * n))
+    assert a["both_valid"].all() and (a["collide"] == touch).all()

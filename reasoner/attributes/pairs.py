@@ -86,7 +86,9 @@ class PairStage:
             arr = self._members.get(key)
             if arr is None:
                 arr = self._members[key] = (np.array(ma, np.int64), np.array(mb, np.int64))
-            kernels.assemblies_touch_run(obj_pos, axes, arr[0], arr[1], geo.half, th["contact_margin"],
+            # each box grown by half the margin: boxes nearer than contact_margin touch, as
+            # the rules define it and the simulator's worlds test it
+            kernels.assemblies_touch_run(obj_pos, axes, arr[0], arr[1], geo.half, 0.5 * th["contact_margin"],
                                          collide)
         for k, cn in enumerate(connectable):
             if cn is not None:
