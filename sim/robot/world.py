@@ -162,6 +162,7 @@ class RobotWorld:
                 w.apply_snap(s, {})
                 self.events.append({"type": "snap", "connectors": [s.moving, s.fixed],
                                     "t": round(self.arm.sim_time, 4)})
+        w.restore_collisions()        # a part let go unjoined collides again (a joined one never does)
 
     def _open_holes(self, body: int) -> None:
         """The parts are boxes without holes: a held part's pin may go into a mate's hole once
