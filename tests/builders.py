@@ -76,3 +76,16 @@ def have_java() -> bool:
 
 #: The marks of a test module that needs the OWL reasoners.
 NEEDS_JAVA = [pytest.mark.java, pytest.mark.skipif(not have_java(), reason="needs a Java runtime")]
+
+
+def online_labels(path, model):
+    """The online recogniser fed a recording's chunks, and every frame's labels it gave (flush included)."""
+    from vrdemo.reasoner.online import OnlineRecogniser
+    from vrdemo.reasoner.recording import open_recording
+    rec = open_recording(path)
+    online = OnlineRecogniser(rec.header, model)
+    labels = []
+    for c in rec.chunks():
+        labels += online.push_chunk(c)[0]
+    labels += online.flush()[0]
+    return online, labels

@@ -217,16 +217,10 @@ def test_the_report_and_the_plan_say_the_joins_were_derived(example_runs):
 
 
 def test_online_recogniser_derives_the_joins_the_pipeline_derives(example_runs, tmp_path):
-    from vrdemo.reasoner.online import OnlineRecogniser
-    from vrdemo.reasoner.recording import open_recording
+    from builders import online_labels
     model, runs = example_runs
     path = _copy_without(EXAMPLE, tmp_path / "no_events.jsonl.gz", ["events"])
-    rec = open_recording(path)
-    online = OnlineRecogniser(rec.header, model)
-    labels = []
-    for c in rec.chunks():
-        labels += online.push_chunk(c)[0]
-    labels += online.flush()[0]
+    online, labels = online_labels(path, model)
     res = runs["no_events"]
     assert res.snaps and all(s["derived"] for s in res.snaps)
     assert online.attrs.engine.snaps == res.snaps

@@ -5,6 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from builders import online_labels
 from vrdemo.reasoner.attributes import compute_attributes
 from vrdemo.reasoner.tree import load_model
 from vrdemo.reasoner.online import OnlineRecogniser
@@ -49,26 +50,22 @@ def test_online_and_batch_write_the_same_refined_attributes(tmp_path):
     model = load_model(None, rules)
     path = EXAMPLES / "truss_p3.jsonl.gz"
     res = reason(path, model, frames_csv=tmp_path / "frames.csv")
-    rec = open_recording(path)
-    online = OnlineRecogniser(rec.header, model)
-    labels = []
-    for c in rec.chunks():
-        labels += online.push_chunk(c)[0]
-    labels += online.flush()[0]
+    online, labels = online_labels(path, model)
+    header = open_recording(path).header
     assert all(type(v) is bool for x in labels for v in x.moving + x.closed)     # flushed frames too
     assert np.array_equal([x.in_hand for x in labels], res.in_hand)
     assert np.array_equal([x.acted_on for x in labels], res.acted_on)
-    ids = [o.id for o in rec.header.objects]
+    ids = [o.id for o in header.objects]
     with open(tmp_path / "frames.csv", newline="") as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == len(labels)
     for row, x in zip(rows, labels):
-        for h, hand in enumerate(rec.header.hands):
+        for h, hand in enumerate(header.hands):
             assert row[f"{hand}_Moving"] == ("Move" if x.moving[h] else "NotMove")
             assert row[f"{hand}_HandState"] == ("Close" if x.closed[h] else "Open")
             assert row[f"{hand}_ObjectInHand"] == (ids[x.in_hand[h]] if x.in_hand[h] >= 0 else "")
             assert row[f"{hand}_ObjectActedOn"] == (ids[x.acted_on[h]] if x.acted_on[h] >= 0 else "")
-    raw = list(compute_attributes(rec.header, open_recording(path).chunks(), rules.thresholds))
+    raw = list(compute_attributes(header, open_recording(path).chunks(), rules.thresholds))
     raw_acted = np.concatenate([a.acted_on for a in raw])
     raw_moving = np.concatenate([a.moving for a in raw])
     changed = (raw_acted != res.acted_on).any(axis=1) | (raw_moving != [x.moving for x in labels]).any(axis=1)
@@ -76,6 +73,6 @@ def test_online_and_batch_write_the_same_refined_attributes(tmp_path):
     # only onset frames change: each one is a frame the stage relabelled, which now moves
     reach = model.classes.index("Reach")
     for k in np.flatnonzero((raw_acted != res.acted_on).any(axis=1)):
-        for h in range(len(rec.header.hands)):
+        for h in range(len(header.hands)):
             if raw_acted[k, h] != res.acted_on[k, h]:
                 assert res.hand_codes[k, h] == reach and labels[k].moving[h] and raw_acted[k, h] == -1
