@@ -75,3 +75,29 @@ def test_connecting_prints_nothing_on_stdout():
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr
     assert r.stdout == "done\n"
+
+
+def test_collisions_switched_off_between_parts_come_back_unless_they_are_joined():
+    from vrdemo.sim.world import PhysicsWorld
+    sc = load_scene("truss_small")
+    thr = dict(load_thresholds(), ccc_size=sc.ccc_size)
+    w = PhysicsWorld(sc, thr, hands=())
+    rod, node = w.body["rod_1"], w.body["node_1"]
+    p, q = w.c.getBasePositionAndOrientation(node)
+    w.c.resetBasePositionAndOrientation(rod, [p[0], p[1], p[2] + 0.01], q)    # the rod pokes into the node
+
+    def touching():
+        w.c.stepSimulation()
+        return bool(w.c.getContactPoints(bodyA=rod, bodyB=node))
+    assert touching()
+    w.set_collisions(["rod_1"], ["node_1"], False)
+    w.c.resetBasePositionAndOrientation(rod, [p[0], p[1], p[2] + 0.01], q)
+    assert not touching()
+    w.restore_collisions()                       # different sub-assemblies: they collide again
+    w.c.resetBasePositionAndOrientation(rod, [p[0], p[1], p[2] + 0.01], q)
+    assert touching()
+    w.set_collisions(["rod_1"], ["node_1"], False)
+    w.state.merge("rod_1", "node_1")             # joined: restoring leaves them apart
+    w.restore_collisions()
+    w.c.resetBasePositionAndOrientation(rod, [p[0], p[1], p[2] + 0.01], q)
+    assert not touching()
