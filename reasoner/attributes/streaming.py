@@ -52,6 +52,7 @@ class StreamingAttributes:
         self._pose_raw = None
         self._axes = None
         self._SA, self._vel = np.empty((2, 1, H)), np.empty((1, H, 3))      # speed, angular speed
+        self._SA0 = self._SA[:, 0]          # the frame's speed and angular speed, (2, H): a view made once
         self._DA = np.empty((2, 1, H, O))                                    # distance, approach
         self._idx = np.empty(3, np.int64)
         # per-frame state, updated in place by kernels.frame_state
@@ -59,7 +60,9 @@ class StreamingAttributes:
         self._held, self._acted = self._HA[0], self._HA[1]
         self._moving = np.zeros(H, np.bool_)
         self._held_in = np.full(H, -1, np.int64)
-        self._grip = np.zeros(H, np.int64)
+        self._grip = np.zeros(H, np.int64)         # holds the grip of engine.before (no grip yet: open)
+        self._closed = (False,) * H                # HandState of that grip
+        self._given = None                         # the held last copied into _held_in (None: not yet)
         th = self.engine.th
         self._th = np.array([th[k] for k in ("speed_on", "speed_off", "angular_on", "angular_off",
                                              "acted_on_radius", "approach_speed", "acted_on_hold",
@@ -135,23 +138,28 @@ class StreamingAttributes:
         self._lo, self._hi = speeds.stream_frame(
             self._R, self._RP, self._RQ, self._n, self._lo, self._hi, m, self.half_w,
             f.hand_pos[None], f.obj_pos[None], A, e.geo.half, self._SA, self._vel, self._DA, self._idx)
-        speed, angular = self._SA[:, 0].tolist()
+        speed, angular = self._SA0.tolist()
+        # Grips and given holds change at a grasp or a release only: most frames copy
+        # neither into the kernels' arrays, and keep the frame before's HandState tuple.
         given = f.held is not None
-        if given:
+        if given and f.held != self._given:
             self._held_in[:] = f.held
-        self._grip[:] = f.grip
+            self._given = f.held
+        pg, ph, bpos, bquat, bconn = e.before
+        regrip = pg != f.grip
+        if regrip:
+            self._grip[:] = f.grip
+            self._closed = tuple(map(bool, f.grip))
         kernels.frame_state(self._grip, self._held_in, given, self._DA, self._SA, e.derived_held,
                             e.prev_grip, self._held, self._acted, self._moving, self._th)
         held, acted = self._HA.tolist()
         moving = tuple(self._moving.tolist())
-        fa = FrameAttributes(f.line, t, moving, tuple(held), tuple(acted),
-                             tuple(map(bool, f.grip)), tuple(speed), tuple(angular),
-                             False, any(moving))
+        fa = FrameAttributes(f.line, t, moving, tuple(held), tuple(acted), self._closed,
+                             tuple(speed), tuple(angular), False, any(moving))
         pk = e.pairs.key(held)
         if pk is not None:
             self._pair(fa, pk, f, A)
-        pg, ph, bpos, bquat, bconn = e.before
-        released = releases(pg, ph, f.grip) if pg != f.grip else ()
+        released = releases(pg, ph, f.grip) if regrip else ()
         if released or f.events:
             e.frame_done(t, e.frame_index, f.events, released, bpos, bquat, bconn)
         # the frame's own arrays, as the pending frames keep theirs (a caller hands in new ones)
