@@ -59,6 +59,7 @@ from dataclasses import replace
 
 import numpy as np
 from numba import njit
+from numba.extending import overload
 
 from .records import Attributes
 from .rules import FEATURES, Rules
@@ -138,7 +139,9 @@ def onset_step(codes, speed, attrs, i, prev, match, take, floor, max_back):
     unless the frame acts on or holds one already). Walks back at most
     ``max_back`` frames, which must be in ``codes`` (or be all there are).
     Plain Python on lists for one frame; compiled by numba (``onset_run``)
-    for the frames of a chunk, in arrays.
+    for the frames of a chunk, in arrays. In plain Python a frame's
+    ``attrs[j]`` may be a tuple of tuples (the rows as the attribute stage
+    made them): a frame it rewrites gets lists first (:func:`_writable`).
     """
     C = len(match)
     lim = max(0, i - max_back)
@@ -151,6 +154,7 @@ def onset_step(codes, speed, attrs, i, prev, match, take, floor, max_back):
             j = i - 1
             while j >= lim and codes[j][h] == x and speed[j][h] > floor and speed[j][h] < speed[j + 1][h]:
                 codes[j][h] = y
+                _writable(attrs, j)
                 for r in range(R):
                     v = take[y][r]
                     if v == 1 and (r == _OBJECT_ROWS[0] or r == _OBJECT_ROWS[1]):
@@ -161,6 +165,23 @@ def onset_step(codes, speed, attrs, i, prev, match, take, floor, max_back):
                     elif v >= 0:
                         attrs[j][r][h] = v
                 j -= 1
+
+
+def _writable(attrs, j):
+    """Frame ``j``'s attribute rows as lists, to be rewritten: copy on write.
+
+    The online recogniser hands in each frame's rows as the attribute stage
+    made them (tuples) and the rule rewrites few frames, so only those pay
+    for lists. Compiled, the rows are an array's and nothing is to be done.
+    """
+    rows = attrs[j]
+    if type(rows) is tuple:
+        attrs[j] = [list(r) for r in rows]
+
+
+@overload(_writable)
+def _writable_compiled(attrs, j):
+    return lambda attrs, j: None
 
 
 _compiled_step = njit(cache=True, error_model="numpy")(onset_step)
@@ -231,12 +252,18 @@ class OnsetRefiner:
         return C[:cut], A[:cut]
 
     def push(self, codes, speed, attrs) -> tuple[list, list] | None:
-        """Add one frame (H codes, H speeds, 4 rows of H attributes); the codes and attrs of the frame now final, or None."""
+        """Add one frame (H codes, H speeds, 4 rows of H attributes); the codes and attrs of the frame now final, or None.
+
+        ``attrs`` may be a tuple of 4 tuples: it comes out as it went in
+        unless the rule rewrote the frame (then lists; :func:`onset_step`).
+        """
         cs, ss, at = self.codes, self.speed, self.attrs
-        cs.append(list(codes))
+        codes = list(codes)
+        cs.append(codes)
         ss.append(speed)
         at.append(attrs)
-        onset_step(cs, ss, at, len(cs) - 1, self.prev, self._match, self._take, self.floor, self.max_back)
+        if codes != self.prev:         # a hand's activity changed (few frames): an onset may be found
+            onset_step(cs, ss, at, len(cs) - 1, self.prev, self._match, self._take, self.floor, self.max_back)
         if len(cs) > self.max_back:
             del ss[0]
             return cs.pop(0), at.pop(0)
