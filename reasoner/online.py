@@ -43,6 +43,11 @@ class FrameLabels(NamedTuple):
     closed: tuple           # per hand: HandState is Close
 
 
+# FrameLabels(...) runs the named tuple's generated __new__, a Python function that binds each field
+# by name; a frame's labels are a full row, so the tuple is made directly: the same value, half the cost.
+_labels = tuple.__new__
+
+
 class OnlineRecogniser:
     """Streaming attributes, trees, onsets and segments of one recording, frame by frame.
 
@@ -70,30 +75,37 @@ class OnlineRecogniser:
         self.seg = Segmenter(model.classes, header.hands, tuple(o.id for o in header.objects),
                              min_frames)
         self.hand_table = model.code_tables["hand"].tolist()
+        # the same table by attribute, [Moving][holds one][acts on one][closed]: no code made per frame
+        self.hand_nested = [[[[self.hand_table[hand_code(m, i, o, c)] for c in (False, True)]
+                              for o in (-1, 0)] for i in (-1, 0)] for m in (False, True)]
         self.both_table = model.code_tables["both"].tolist()
         self.names = model.classes + [None]     # code -1 (no activity) picks None
         self.onsets = OnsetRefiner.from_rules(model.rules, model.classes, header.rate_hz, len(header.hands))
         self.held: deque = deque()        # frames waiting for their onset decision
 
     def _codes(self, a):
-        mv, ih, ao, cl = a.moving, a.in_hand, a.acted_on, a.closed
-        ht = self.hand_table
-        hc = [ht[hand_code(mv[h], ih[h], ao[h], cl[h])] for h in range(len(mv))]
+        mv, ih, ao, cl = rows = a.moving, a.in_hand, a.acted_on, a.closed
+        ht = self.hand_nested
+        hc = [ht[mv[h]][ih[h] >= 0][ao[h] >= 0][cl[h]] for h in range(len(mv))]
         if a.both_valid:
             bc = self.both_table[both_code(a.both_moving, a.close, a.collide, a.connect)]
         else:
             bc = -1
-        return hc, bc, [list(mv), list(ih), list(ao), list(cl)], a.speed
+        return hc, bc, rows, a.speed
 
     def _finish(self, a, bc, hc, attrs) -> tuple[FrameLabels, list[Segment]]:
         mv, ih, ao, cl = attrs
-        if a.both_valid and any(mv) != a.both_moving:
-            # the onset stage made a hand move: the pair's Moving is its hands' (either moves)
-            bc = self.both_table[both_code(True, a.close, a.collide, a.connect)]
+        if type(attrs) is not tuple:
+            # Rewritten by the onset stage (or flushed): lists. Where it made a hand move, the
+            # pair's Moving is its hands' (either moves). A frame it left is still the attribute
+            # stage's tuples, whose pair's Moving is its hands' already.
+            mv, ih, ao, cl = tuple(mv), tuple(ih), tuple(ao), tuple(cl)
+            if a.both_valid and any(mv) != a.both_moving:
+                bc = self.both_table[both_code(True, a.close, a.collide, a.connect)]
         segs = self.seg.push(a.t, hc, bc, ih, ao)
         names = self.names
-        return FrameLabels(a.line, a.t, tuple(map(names.__getitem__, hc)), names[bc],
-                           tuple(mv), tuple(ih), tuple(ao), tuple(cl)), segs
+        return _labels(FrameLabels, (a.line, a.t, tuple([names[c] for c in hc]), names[bc],
+                                     mv, ih, ao, cl)), segs
 
     def _run(self, attrs, flush: bool):
         labels, segs = [], []
