@@ -75,9 +75,6 @@ class OnlineRecogniser:
         self.seg = Segmenter(model.classes, header.hands, tuple(o.id for o in header.objects),
                              min_frames)
         self.hand_table = model.code_tables["hand"].tolist()
-        # the same table by attribute, [Moving][holds one][acts on one][closed]: no code made per frame
-        self.hand_nested = [[[[self.hand_table[hand_code(m, i, o, c)] for c in (False, True)]
-                              for o in (-1, 0)] for i in (-1, 0)] for m in (False, True)]
         self.both_table = model.code_tables["both"].tolist()
         self.names = model.classes + [None]     # code -1 (no activity) picks None
         self.onsets = OnsetRefiner.from_rules(model.rules, model.classes, header.rate_hz, len(header.hands))
@@ -85,8 +82,8 @@ class OnlineRecogniser:
 
     def _codes(self, a):
         mv, ih, ao, cl = rows = a.moving, a.in_hand, a.acted_on, a.closed
-        ht = self.hand_nested
-        hc = [ht[mv[h]][ih[h] >= 0][ao[h] >= 0][cl[h]] for h in range(len(mv))]
+        ht = self.hand_table
+        hc = [ht[hand_code(mv[h], ih[h], ao[h], cl[h])] for h in range(len(mv))]
         if a.both_valid:
             bc = self.both_table[both_code(a.both_moving, a.close, a.collide, a.connect)]
         else:
