@@ -138,7 +138,7 @@ def _lift_ready(plan: Plan, A: str, B: str, path: _Insertion):
     up = hp + np.array([0, 0, 0.10])
     plan.move(B, up, hq, plan.dur(0.45), "PutSomethingSomewhere")
     plan.move(B, *ready, plan.move_time(up, hq, *ready), "PutSomethingSomewhere")
-    plan.sync({A: "Take", B: "PutSomethingSomewhere"})
+    plan.sync({A: "Take", B: "Take"})
     t_idle = plan.t[B]
     plan.hold(B, plan.dur(0.5), "Take")
     plan.sync({A: "Take", B: "Take"})
@@ -178,7 +178,8 @@ def _push_in(plan: Plan, B: str, path: _Insertion):
     _both(plan, t_touch, t_in_line, "turning")
     k4 = hand_of(s_end, th_res, lat2)
     plan.move(B, *k4, plan.dur(0.45), "PutSomethingSomewhere")
-    plan.hold(B, max(0.0, rng.normal(plan.person.grip_delay, 0.02)), "PutSomethingSomewhere")
+    # still, the part in place, waiting for the grip button: holding, as every still hold is
+    plan.hold(B, max(0.0, rng.normal(plan.person.grip_delay, 0.02)), "Take")
     _both(plan, t_in_line, plan.t[B], "inserting")    # until the grip opens
 
 
@@ -261,7 +262,8 @@ def put_down_step(plan: Plan, A: str, at, yaw_deg=0.0):
     plan.carry_to(A, above, dq, rp, lift=0.0)
     hp, hq = plan.pose[A]
     plan.move(A, hp - np.array([0, 0, 0.08]), hq, plan.dur(0.6), "PutSomethingSomewhere")
-    plan.hold(A, max(0.0, rng.normal(plan.person.grip_delay, 0.02)), "PutSomethingSomewhere")
+    # still, the part in place, waiting for the grip button: holding, as every still hold is
+    plan.hold(A, max(0.0, rng.normal(plan.person.grip_delay, 0.02)), "Take")
     plan.open(A)
     plan.hold(A, plan.dur(0.06), "Release")
     hp, hq = plan.pose[A]

@@ -20,10 +20,11 @@ label                      phase       the script's segments
                                        take until the grip closes (a hesitation stop, the
                                        wait for the button, a re-grasp's open-adjust)
 ``Take``                   taking      grip closed and the hand still: just after the
-                                       grasp, and holding a part while the other hand works
+                                       grasp, holding a part while the other hand works,
+                                       and the wait for the button with the part in place
+                                       before the grip opens
 ``PutSomethingSomewhere``  carrying    moving while holding: lift, carry, approach, turn,
-                                       push in, put down (and the wait for the button
-                                       before the grip opens)
+                                       push in, put down
 ``Release``                releasing   from the grip opening until the retreat stops
 =========================  ==========  ==================================================
 
