@@ -114,6 +114,7 @@ class RobotWorld:
         self.world = PhysicsWorld(self.scene, self.thr, hands=(), client=self.c)
         self.events: list[dict] = []
         self._held: int | None = None
+        self._open: frozenset = frozenset()     # sub-assemblies (roots) a held pin may pass into
         self._hooks: list = []
         self._steps = 0
         self.arm = Arm(self.c, on_step=self._on_step)
@@ -149,38 +150,50 @@ class RobotWorld:
             self._open_holes(held)
         if was is None or held is not None:
             return
-        part = self.world.id_of.get(was)
+        part = self._part_seen(was)
         if part is None:
             return
         w = self.world
-        with trusted(self.c):
-            w.read_poses()
-            roots = {w.state.root[o] for o in w.state.pose} - {w.state.root[part]}
-            hs = HeldState({"robot": part, **{f"table:{r}": r for r in sorted(roots)}}, ("robot",),
-                           dict(w.state.root))
-            for s in plan_snaps(w.state.pose, w.state.conns, hs, self.thr):
-                w.apply_snap(s, {})
-                self.events.append({"type": "snap", "connectors": [s.moving, s.fixed],
-                                    "t": round(self.arm.sim_time, 4)})
-        w.restore_collisions()        # a part let go unjoined collides again (a joined one never does)
+        roots = {w.state.root[o] for o in w.state.pose} - {w.state.root[part]}
+        hs = HeldState({"robot": part, **{f"table:{r}": r for r in sorted(roots)}}, ("robot",),
+                       dict(w.state.root))
+        for s in plan_snaps(w.state.pose, w.state.conns, hs, self.thr):
+            w.apply_snap(s, {})
+            self.events.append({"type": "snap", "connectors": [s.moving, s.fixed],
+                                "t": round(self.arm.sim_time, 4)})
+        self._set_open(part, frozenset())   # a part let go unjoined collides again (a joined one never does)
+
+    def _part_seen(self, body: int) -> str | None:
+        """The part of ``body`` (None for another body), with every part's true pose read."""
+        part = self.world.id_of.get(body)
+        if part is not None:
+            with trusted(self.c):
+                self.world.read_poses()
+        return part
 
     def _open_holes(self, body: int) -> None:
         """The parts are boxes without holes: a held part's pin may go into a mate's hole once
         their connectors' collision cubes meet, aligned (equation 2), as a VR engine lets a
         held part through; collisions between the two sub-assemblies are off while they do."""
-        part = self.world.id_of.get(body)
+        part = self._part_seen(body)
         if part is None:
             return
-        w = self.world
-        with trusted(self.c):
-            w.read_poses()
-        mine = w.state.members(part)
-        others = [o for o in w.state.pose if w.state.root[o] != w.state.root[part]]
+        st = self.world.state
+        others = [o for o in st.pose if st.root[o] != st.root[part]]
         way_in = {**self.thr, "epsilon_d": float(self.thr["ccc_size"])}
-        pairs = connectable_pairs(w.state.pose, w.state.conns, mine, others, way_in)
+        pairs = connectable_pairs(st.pose, st.conns, st.members(part), others, way_in)
+        self._set_open(part, frozenset(st.root[fixed.split(".")[0]] for _, _, fixed in pairs))
+
+    def _set_open(self, part: str, roots: frozenset) -> None:
+        """Collisions off between ``part``'s sub-assembly and each of ``roots``', back on for the
+        others; nothing is switched while the open set stays the same."""
+        if roots == self._open:
+            return
+        w = self.world
         w.restore_collisions()
-        for _, _, fixed in pairs:
-            w.set_collisions(mine, w.state.members(fixed.split(".")[0]), False)
+        for r in roots:
+            w.set_collisions(w.state.members(part), w.state.members(r), False)
+        self._open = roots
 
     # ------------------------------------------------------------------ the judge
     def end_state(self) -> EndState:
