@@ -2,11 +2,13 @@
 
 The streaming counterpart of :func:`~.pipeline.reason`, for a recogniser
 running beside a headset or a robot: attributes (streaming form), the
-compiled trees (table look-ups), the onset refinement and the segmenter,
-one frame at a time. A frame's labels come out ``speed_window / 2 +
-onset_max_back`` seconds after it went in: the centred speed window needs
-that much of the future, and a movement's first frames are only known to be
-its onset once the movement is recognised. The labels, the hand attributes
+compiled trees (table look-ups), the onset refinement, the pair's rests and
+the segmenter, one frame at a time. A frame's labels come out
+``speed_window / 2 + onset_max_back + 2 * rest_shift`` seconds after it went
+in: the centred speed window needs that much of the future, a movement's
+first frames are only known to be its onset once the movement is
+recognised, and a change of two-hand activity moves to the pair's rest
+within ``rest_shift`` either way (:mod:`.rests`). The labels, the hand attributes
 (as the onset stage rewrote them: every label true of its frame's
 attributes, :mod:`.onsets`) and the segments are the same as
 :func:`~.pipeline.reason` gives for the whole recording.
@@ -18,6 +20,7 @@ from typing import NamedTuple
 
 from .attributes import FrameInput, StreamingAttributes, frame_inputs
 from .onsets import OnsetRefiner
+from .rests import RestRefiner, pair_rest
 from .records import Chunk, Header, Segment
 from .segments import Segmenter
 from .tree import ActivityModel, both_code, hand_code
@@ -49,7 +52,7 @@ _labels = tuple.__new__
 
 
 class OnlineRecogniser:
-    """Streaming attributes, trees, onsets and segments of one recording, frame by frame.
+    """Streaming attributes, trees, onsets, the pair's rests and segments of one recording, frame by frame.
 
     ``min_frames`` > 1 smooths the segments as :func:`~.pipeline.reason`
     does (each segment then comes out up to that many frames later).
@@ -62,12 +65,12 @@ class OnlineRecogniser:
     >>> rec = OnlineRecogniser(header, load_model(None, load_rules()))
     >>> hands, upright = np.array([[0.0, 0.0, 1.0], [0.3, 0.0, 1.0]]), np.tile([0.0, 0.0, 0.0, 1.0], (2, 1))
     >>> rod = np.array([[0.5, 0.0, 0.8]])
-    >>> out = [rec.push(FrameInput(i / 90, hands, upright, (0, 0), rod, upright[:1])) for i in range(90)]
+    >>> out = [rec.push(FrameInput(i / 90, hands, upright, (0, 0), rod, upright[:1])) for i in range(270)]
     >>> labels, segments = rec.flush()
-    >>> sum(len(lab) for lab, _ in out), len(labels)      # most frames come out while it runs
-    (40, 50)
+    >>> sum(len(lab) for lab, _ in out), len(labels)      # a frame comes out 140 frames after it went in
+    (130, 140)
     >>> labels[-1].hands, [(s.channel, s.activity, s.frames) for s in segments]
-    (('Idle', 'Idle'), [('left', 'Idle', 90), ('right', 'Idle', 90)])
+    (('Idle', 'Idle'), [('left', 'Idle', 270), ('right', 'Idle', 270)])
     """
 
     def __init__(self, header: Header, model: ActivityModel, min_frames: int = 1):
@@ -78,7 +81,10 @@ class OnlineRecogniser:
         self.both_table = model.code_tables["both"].tolist()
         self.names = model.classes + [None]     # code -1 (no activity) picks None
         self.onsets = OnsetRefiner.from_rules(model.rules, model.classes, header.rate_hz, len(header.hands))
+        self.rests = RestRefiner.from_rules(model.rules, model.classes, header.rate_hz)
+        self.th = model.rules.thresholds
         self.held: deque = deque()        # frames waiting for their onset decision
+        self.resting: deque = deque()     # frames waiting for their two-hand label's rest decision
 
     def _codes(self, a):
         mv, ih, ao, cl = rows = a.moving, a.in_hand, a.acted_on, a.closed
@@ -90,7 +96,8 @@ class OnlineRecogniser:
             bc = -1
         return hc, bc, rows, a.speed
 
-    def _finish(self, a, bc, hc, attrs) -> tuple[FrameLabels, list[Segment]]:
+    def _onset_done(self, a, bc, hc, attrs):
+        """A frame the onset stage has finished: its two-hand label, into the rest stage."""
         mv, ih, ao, cl = attrs
         if type(attrs) is not tuple:
             # Rewritten by the onset stage (or flushed): lists. Where it made a hand move, the
@@ -99,6 +106,12 @@ class OnlineRecogniser:
             mv, ih, ao, cl = tuple(mv), tuple(ih), tuple(ao), tuple(cl)
             if a.both_valid and any(mv) != a.both_moving:
                 bc = self.both_table[both_code(True, a.close, a.collide, a.connect)]
+        self.resting.append((a, hc, mv, ih, ao, cl))
+        rest, speed = pair_rest(a.speed, a.angular, self.th)
+        return self.rests.push(bc, speed, rest, (a.close, a.collide, a.connect))
+
+    def _finish(self, bc) -> tuple[FrameLabels, list[Segment]]:
+        a, hc, mv, ih, ao, cl = self.resting.popleft()
         segs = self.seg.push(a.t, hc, bc, ih, ao)
         names = self.names
         return _labels(FrameLabels, (a.line, a.t, tuple([names[c] for c in hc]), names[bc],
@@ -118,8 +131,15 @@ class OnlineRecogniser:
                 final.append(done)
         if flush:
             final += onsets.flush_frames()
+        done = []                         # the two-hand codes of the frames whose rests are known
         for codes, at in final:
-            lab, s = self._finish(*self.held.popleft(), codes, at)
+            d = self._onset_done(*self.held.popleft(), codes, at)
+            if d is not None:
+                done.append(d[0])
+        if flush:
+            done += [c for c, _ in self.rests.flush_frames()]
+        for bc in done:
+            lab, s = self._finish(bc)
             labels.append(lab)
             segs += s
         return labels, segs

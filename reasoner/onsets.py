@@ -37,6 +37,14 @@ objects an index, -1 Null): :func:`hand_attributes` makes it from an
 :class:`~.records.Attributes` chunk and :func:`with_hand_attributes` puts it
 back.
 
+The end of a movement is the mirror image: a minimum-jerk movement comes to
+rest as smoothly as it set off, and its last frames are slower than the
+thresholds. A frame recognised as the still activity after a movement (Take
+after a PutSomethingSomewhere, Idle after a Release) is the movement's while
+its speed keeps falling and stays above ``settle_floor``, and takes the movement's
+attributes as a relabelled onset does (the objects of the frame before). This
+looks at no future frame at all.
+
 This needs no future beyond the onset itself, and a frame is final once
 ``max_back`` frames follow it. The stage is one step of one frame
 (:func:`onset_step`); :class:`OnsetRefiner` runs it over the frames it is
@@ -126,17 +134,19 @@ def onset_takes(rules: Rules, classes: list[str]) -> dict[int, tuple[int, ...]]:
     return out
 
 
-def onset_step(codes, speed, attrs, i, prev, match, take, floor, max_back):
-    """Frame ``i`` of every hand: if it sets off a movement, relabel the frames before it.
+def onset_step(codes, speed, attrs, i, prev, match, take, floor, settle, max_back):
+    """Frame ``i`` of every hand: if it sets off a movement, relabel the frames before it;
+    if it is the first still frame after a movement whose speed still falls, it is the movement's.
 
     ``codes[j][h]`` activity indices, ``speed[j][h]`` and ``attrs[j][r][h]``
-    (rows :data:`HAND_FIELDS`) of frame j, hand h: the frames before ``i``
-    are changed in place. ``prev[h]`` is each hand's activity at frame
-    ``i - 1`` as recognised (-1: none) and is left at frame ``i``'s;
+    (rows :data:`HAND_FIELDS`) of frame j, hand h: frame ``i`` and the frames
+    before it are changed in place. ``prev[h]`` is each hand's activity at frame
+    ``i - 1`` as labelled (-1: none) and is left at frame ``i``'s;
     ``match[x][y]``: still activity x can set off into moving activity y;
     ``take[y][r]``: what a frame relabelled y takes (:func:`onset_takes`; -1
     nothing, 0 or 1 the value, an object row's 1 the object of frame ``i``
-    unless the frame acts on or holds one already). Walks back at most
+    unless the frame acts on or holds one already); a movement keeps a still
+    frame while its speed falls and is above ``settle``. Walks back at most
     ``max_back`` frames, which must be in ``codes`` (or be all there are).
     Plain Python on lists for one frame; compiled by numba (``onset_run``)
     for the frames of a chunk, in arrays. In plain Python a frame's
@@ -149,22 +159,39 @@ def onset_step(codes, speed, attrs, i, prev, match, take, floor, max_back):
         y = codes[i][h]
         x = prev[h]
         prev[h] = y
-        if x != y and 0 <= x < C and 0 <= y < C and match[x][y]:
-            R = len(take[y])
+        if x == y or not (0 <= x < C and 0 <= y < C):
+            continue
+        if match[y][x] and i >= 1 and settle < speed[i][h] < speed[i - 1][h]:
+            # movement x comes to rest in still activity y: while its speed still falls, frame i is x's
+            codes[i][h] = x
+            _writable(attrs, i)
+            _take(attrs, i, i - 1, h, take[x])
+            prev[h] = x
+        elif match[x][y]:
             j = i - 1
             while j >= lim and codes[j][h] == x and speed[j][h] > floor and speed[j][h] < speed[j + 1][h]:
                 codes[j][h] = y
                 _writable(attrs, j)
-                for r in range(R):
-                    v = take[y][r]
-                    if v == 1 and (r == _OBJECT_ROWS[0] or r == _OBJECT_ROWS[1]):
-                        if attrs[j][r][h] < 0:        # Something: the movement's object
-                            attrs[j][r][h] = attrs[i][r][h]
-                    elif v == 0 and (r == _OBJECT_ROWS[0] or r == _OBJECT_ROWS[1]):
-                        attrs[j][r][h] = -1
-                    elif v >= 0:
-                        attrs[j][r][h] = v
+                _take(attrs, j, i, h, take[y])
                 j -= 1
+
+
+def _take(attrs, j, src, h, take):
+    """Frame ``j`` of hand ``h`` takes the values ``take`` (as :func:`onset_takes`), objects from frame ``src``."""
+    for r in range(len(take)):
+        v = take[r]
+        if v == 1 and (r == _OBJECT_ROWS[0] or r == _OBJECT_ROWS[1]):
+            if attrs[j][r][h] < 0:        # Something: the movement's object
+                attrs[j][r][h] = attrs[src][r][h]
+        elif v == 0 and (r == _OBJECT_ROWS[0] or r == _OBJECT_ROWS[1]):
+            attrs[j][r][h] = -1
+        elif v >= 0:
+            attrs[j][r][h] = v
+
+
+@overload(_take)
+def _take_compiled(attrs, j, src, h, take):
+    return _take
 
 
 def _writable(attrs, j):
@@ -188,16 +215,16 @@ _compiled_step = njit(cache=True, error_model="numpy")(onset_step)
 
 
 @njit(cache=True, error_model="numpy")
-def onset_run(codes, speed, attrs, start, stop, prev, match, take, floor, max_back):
+def onset_run(codes, speed, attrs, start, stop, prev, match, take, floor, settle, max_back):
     """:func:`onset_step` compiled, for frames ``start`` to ``stop - 1`` of arrays codes, speed (N, H), attrs (N, 4, H)."""
     for i in range(start, stop):
-        _compiled_step(codes, speed, attrs, i, prev, match, take, floor, max_back)
+        _compiled_step(codes, speed, attrs, i, prev, match, take, floor, settle, max_back)
 
 
 class OnsetRefiner:
     """The onset stage of H hands: frames in (a chunk or one), the frames that became final out.
 
-    A frame is final once ``max_back`` frames follow it (or at :meth:`flush`).
+    A frame is final once ``max_back`` frames follow it, and at least one (or at :meth:`flush`).
     ``pairs`` as :func:`onset_pairs` gives them, ``takes`` as
     :func:`onset_takes` (default: Moving only). :meth:`push_chunk` runs the
     step compiled over a chunk's arrays, :meth:`push` runs it on one frame
@@ -207,7 +234,7 @@ class OnsetRefiner:
     """
 
     def __init__(self, pairs: dict[int, set[int]], floor: float, max_back: int, hands: int,
-                 takes: dict[int, tuple[int, ...]] | None = None):
+                 takes: dict[int, tuple[int, ...]] | None = None, settle: float | None = None):
         size = 1 + max([k for k in pairs] + [m for v in pairs.values() for m in v], default=-1)
         self.match = np.zeros((size, size), np.bool_)
         self.take = np.full((size, len(HAND_FIELDS)), -1, np.int64)
@@ -223,17 +250,19 @@ class OnsetRefiner:
         self._take = [[v if r in _OBJECT_ROWS or v < 0 else bool(v) for r, v in enumerate(row)]
                       for row in self.take.tolist()]
         self.floor, self.max_back, self.H = float(floor), int(max_back), hands
-        self.codes: list = []         # the frames not final yet (the last max_back at most)
+        self.settle = self.floor if settle is None else float(settle)
+        self.keep = max(1, self.max_back)  # frames kept: the walk back's, and the frame before a settling one
+        self.codes: list = []         # the frames not final yet (the last ``keep`` at most)
         self.speed: list = []
         self.attrs: list = []
         self.prev = [-1] * hands      # each hand's activity at the last frame, as recognised
 
     @classmethod
     def from_rules(cls, rules: Rules, classes: list[str], rate_hz: float, hands: int) -> "OnsetRefiner":
-        """The stage for a model's rules and classes (``onset_floor``, ``onset_max_back`` seconds)."""
+        """The stage for a model's rules and classes (``onset_floor``, ``onset_max_back`` seconds, ``settle_floor``)."""
         th = rules.thresholds
         return cls(onset_pairs(rules, classes), th["onset_floor"], int(round(th["onset_max_back"] * rate_hz)),
-                   hands, onset_takes(rules, classes))
+                   hands, onset_takes(rules, classes), th["settle_floor"])
 
     def push_chunk(self, codes, speed, attrs) -> tuple[np.ndarray, np.ndarray]:
         """Add frames: codes, speed (n, H), attrs (n, 4, H). Returns the codes and attrs of the frames now final."""
@@ -245,9 +274,9 @@ class OnsetRefiner:
             C[:w], S[:w], A[:w] = self.codes, self.speed, self.attrs
         C[w:], S[w:], A[w:] = codes, speed, attrs
         prev = np.array(self.prev, np.int64)
-        onset_run(C, S, A, w, w + k, prev, self.match, self.take, self.floor, self.max_back)
+        onset_run(C, S, A, w, w + k, prev, self.match, self.take, self.floor, self.settle, self.max_back)
         self.prev = prev.tolist()
-        cut = w + k - min(w + k, self.max_back)
+        cut = w + k - min(w + k, self.keep)
         self.codes, self.speed, self.attrs = C[cut:].tolist(), S[cut:].tolist(), A[cut:].tolist()
         return C[:cut], A[:cut]
 
@@ -263,8 +292,9 @@ class OnsetRefiner:
         ss.append(speed)
         at.append(attrs)
         if codes != self.prev:         # a hand's activity changed (few frames): an onset may be found
-            onset_step(cs, ss, at, len(cs) - 1, self.prev, self._match, self._take, self.floor, self.max_back)
-        if len(cs) > self.max_back:
+            onset_step(cs, ss, at, len(cs) - 1, self.prev, self._match, self._take, self.floor, self.settle,
+                       self.max_back)
+        if len(cs) > self.keep:
             del ss[0]
             return cs.pop(0), at.pop(0)
         return None
@@ -286,9 +316,9 @@ class OnsetRefiner:
 
 def refine_onsets(codes: np.ndarray, speed: np.ndarray, attrs: np.ndarray, pairs: dict[int, set[int]],
                   takes: dict[int, tuple[int, ...]] | None, floor: float,
-                  max_back: int) -> tuple[np.ndarray, np.ndarray]:
+                  max_back: int, settle: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The refined codes (n, H) and attrs (n, 4, H) of a whole recording's frames; new arrays."""
-    r = OnsetRefiner(pairs, floor, max_back, codes.shape[1], takes)
+    r = OnsetRefiner(pairs, floor, max_back, codes.shape[1], takes, settle)
     c, a = r.push_chunk(codes, speed, attrs)
     c2, a2 = r.flush()
     return np.concatenate([c, c2]), np.concatenate([a, a2])

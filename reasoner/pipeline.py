@@ -3,7 +3,8 @@
 The batch form of the stages, chunk by chunk: the attributes
 (:func:`~.attributes.compute_attributes`), the trees' labels
 (:meth:`~.model.ActivityModel.label_codes`), the onsets
-(:class:`~.onsets.OnsetRefiner`) and the segments
+(:class:`~.onsets.OnsetRefiner`), the pair's rests
+(:class:`~.rests.RestRefiner`) and the segments
 (:class:`~.segments.Segmenter`). The online recogniser
 (:mod:`.online`) runs the same stages one frame at a time. The recording is
 streamed (memory stays bounded however long it is); only per-frame activity
@@ -22,6 +23,7 @@ import numpy as np
 from .atomic import AtomicFile
 from .attributes import AttributeEngine, compute_attributes
 from .onsets import HAND_FIELDS, OnsetRefiner, hand_attributes, with_hand_attributes
+from .rests import PAIR_FLAGS, RestRefiner, pair_flags, pair_rest, with_pair_flags
 from .tree import ActivityModel
 from .recording import open_recording
 from .records import Header, ReadReport, Segment
@@ -242,7 +244,8 @@ def reason(path, model: ActivityModel, *, allow_truncated: bool = False,
 
 
 def _refined(attrs, model: ActivityModel, header: Header):
-    """Attribute chunks as the onsets refined them, with their labels, each held back until it is final.
+    """Attribute chunks as the onsets and the pair's rests refined them, with their labels, each held back
+    until it is final.
 
     A movement recognised at the start of one chunk may give its onset
     frames back into the end of the chunk before (:class:`.onsets.OnsetRefiner`),
@@ -250,9 +253,34 @@ def _refined(attrs, model: ActivityModel, header: Header):
     seconds of frames follow it. A chunk comes out with the hand attributes
     the onset stage gave its relabelled frames (every label true of its
     frame's attributes), the pair's Moving following its hands', and the
-    model's two-hand labels of these attributes; everything written
-    downstream (frames CSV, facts, segments, the result) takes them.
+    model's two-hand labels of these attributes, their changes moved to the
+    pair's rests (:mod:`.rests`, another ``2 * rest_shift`` seconds later)
+    with the two-hand flags that stage wrote; everything written downstream
+    (frames CSV, facts, segments, the result) takes them.
     """
+    rests = RestRefiner.from_rules(model.rules, model.classes, header.rate_hz)
+    th = model.rules.thresholds
+    pending: deque = deque()                   # refined chunks whose two-hand labels are not final yet
+    final_b = np.zeros(0, np.int64)            # final two-hand codes and flags of their first frames
+    final_f = np.zeros((0, len(PAIR_FLAGS)), np.int64)
+    for item in chain(_onsets_refined(attrs, model, header), [None]):
+        if item is not None:
+            a, hc, bc = item
+            pending.append((a, hc))
+            rest, speed = pair_rest(a.speed, a.angular, th)
+            b, f = rests.push_chunk(bc, speed, rest, pair_flags(a))
+        else:
+            b, f = rests.flush()
+        final_b, final_f = np.concatenate([final_b, b]), np.concatenate([final_f, f])
+        while pending and len(final_b) >= len(pending[0][0]):
+            a0, hc = pending.popleft()
+            n = len(a0)
+            yield with_pair_flags(a0, final_f[:n]), hc, final_b[:n].astype(np.int16)
+            final_b, final_f = final_b[n:], final_f[n:]
+
+
+def _onsets_refined(attrs, model: ActivityModel, header: Header):
+    """Attribute chunks as the onsets refined them, with their labels (see :func:`_refined`)."""
     H = len(header.hands)
     onsets = OnsetRefiner.from_rules(model.rules, model.classes, header.rate_hz, H)
     pending: deque = deque()                   # attributes not final yet

@@ -16,9 +16,16 @@ thresholds:
   # belong to the movement that follows (see reasoner/onsets.py).
   onset_floor: 0.005      # m/s: below this the speed is rest, not a rising movement
   onset_max_back: 0.40    # s: how far back before a recognised movement its onset is looked for
+  # A movement's last frames, while its speed still falls to rest, are the movement's.
+  settle_floor: 0.015     # m/s: below this the movement has come to rest
+  # A change between two two-hand activities moves to where the pair rests (see
+  # reasoner/rests.py): both hands below speed_off and angular_off.
+  rest_shift: 0.50        # s: how far the change may move
+  rest_lever: 0.15        # m: the pair's speed there is the faster hand's speed plus this times its angular speed
   # ObjectActedOn (table 1: the object the hand approaches, distance -> 0).
   acted_on_radius: 1.00   # m from the hand to the object's box: a reach can start an arm's length away
   approach_speed: 0.02    # m/s the distance must shrink by for the hand to be approaching
+  approach_heading: 0.50  # ... and by this share of the hand's speed: it heads for the object, not past it
   acted_on_hold: 0.30     # m: a hand that has approached an object and stays this close keeps acting on it
   recede_speed: 0.05      # m/s: ... unless it moves away from it faster than this
   # ObjectInHand when a recording has no `held` field (spec): the nearest
@@ -54,7 +61,8 @@ attributes:
     values: [Something, Null]
     computed: >-
       the nearest object within acted_on_radius that the hand approaches
-      faster than approach_speed, kept while the empty hand stays within
+      faster than approach_speed and than approach_heading times its
+      own speed (it heads for the object), kept while the empty hand stays within
       acted_on_hold of it and does not move away faster than recede_speed;
       never the object in the hand
   - name: HandState

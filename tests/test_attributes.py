@@ -173,6 +173,22 @@ def test_a_long_reach_acts_on_its_target_from_the_start():
     assert (a["acted_on"][moving, 0] == 0).all()
 
 
+def test_a_hand_passing_a_part_does_not_act_on_it():
+    # the hand sweeps 0.55 m along the table's edge, past part 0 (45 cm to the side of its path),
+    # towards part 1 straight ahead: it heads for part 1 only, in both forms
+    n = 160
+    hp = np.zeros((n, 2, 3))
+    hp[:, 1] = [0.3, -0.6, 1.0]
+    hp[:130, 0] = min_jerk(np.array([0.2, 0.0, 1.0]), np.array([0.2, 0.55, 0.9]), 130)
+    hp[130:, 0] = [0.2, 0.55, 0.9]
+    c = scene(n, hp, obj_pos=np.tile([[0.65, 0.2, 0.95], [0.2, 0.65, 0.9]], (n, 1, 1)))
+    for a in (batch(c), streaming(c)):
+        moving = np.flatnonzero(a["moving"][:, 0])
+        assert len(moving) > 60
+        assert not (a["acted_on"][:, 0] == 0).any()
+        assert (a["acted_on"][moving[10:-10], 0] == 1).all()
+
+
 def test_box_overlap_kernel_agrees_with_the_plain_numpy_test():
     # kernels.box_pair_overlap (every Collide-flag) against geometry.boxes_overlap,
     # the readable reference, on random boxes near each other

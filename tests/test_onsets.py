@@ -13,30 +13,43 @@ TAKES = {1: (1, 0, 1, 0), 2: (1, -1, 0, -1), 4: (1, 1, -1, 1)}
 OBJECT_ROWS = [k for k, (_, f) in enumerate(HAND_FIELDS) if f in ("in_hand", "acted_on")]
 
 
-def reference(codes, speed, attrs, pairs, takes, floor, max_back):
-    """The rule written plainly over a whole recording (one hand): walk back from each onset.
+def reference(codes, speed, attrs, pairs, takes, floor, max_back, settle=None):
+    """The rule written plainly over a whole recording (one hand).
 
-    ``attrs`` (n, 4): a relabelled frame takes ``takes[y]`` (-1 nothing; an
-    object row's 1 the onset frame's object unless it has one).
+    Walk back from each onset; and a still frame after a movement whose speed
+    still falls is the movement's. ``attrs`` (n, 4): a relabelled frame takes
+    ``takes[y]`` (-1 nothing; an object row's 1 the object of the onset frame,
+    or of the frame before a settling one, unless it has one).
     """
-    orig = codes.copy()
     out, att = codes.copy(), attrs.copy()
-    for k in range(1, len(out)):
-        x, y = int(orig[k - 1]), int(orig[k])
-        if x == y or y not in pairs.get(x, ()):
+    settle = floor if settle is None else settle
+
+    def take(j, y, src):
+        for r, v in enumerate(takes.get(y, (1, -1, -1, -1))):
+            if r in OBJECT_ROWS:
+                if v == 0:
+                    att[j, r] = -1
+                elif v == 1 and att[j, r] < 0:
+                    att[j, r] = src[r]
+            elif v >= 0:
+                att[j, r] = v
+
+    prev = -1
+    for k in range(len(out)):
+        x, y = prev, int(codes[k])
+        prev = y
+        if x == y:
             continue
-        j = k - 1
-        while j >= max(0, k - max_back) and out[j] == x and floor < speed[j] < speed[j + 1]:
-            out[j] = y
-            for r, v in enumerate(takes.get(y, (1, -1, -1, -1))):
-                if r in OBJECT_ROWS:
-                    if v == 0:
-                        att[j, r] = -1
-                    elif v == 1 and att[j, r] < 0:
-                        att[j, r] = attrs[k, r]
-                elif v >= 0:
-                    att[j, r] = v
-            j -= 1
+        if x in pairs.get(y, ()) and k >= 1 and settle < speed[k] < speed[k - 1]:
+            out[k] = x
+            take(k, x, att[k - 1].copy())
+            prev = x
+        elif y in pairs.get(x, ()):
+            j = k - 1
+            while j >= max(0, k - max_back) and out[j] == x and floor < speed[j] < speed[j + 1]:
+                out[j] = y
+                take(j, y, attrs[k])
+                j -= 1
     return out, att
 
 
@@ -55,14 +68,17 @@ def sample(n, rng):
 def test_chunks_and_frames_give_the_plain_rule(max_back):
     rng = np.random.default_rng(5)
     codes, speed, attrs = sample(600, rng)
-    plain = [reference(codes[:, h], speed[:, h], attrs[:, :, h], PAIRS, TAKES, 0.005, max_back) for h in range(2)]
+    plain = [reference(codes[:, h], speed[:, h], attrs[:, :, h], PAIRS, TAKES, 0.005, max_back, 0.008)
+             for h in range(2)]
     want, want_a = np.stack([p[0] for p in plain], 1), np.stack([p[1] for p in plain], 2)
     assert (want != codes).any() or max_back == 0      # some onsets are moved
     assert (want_a != attrs).any() or max_back == 0    # and their attributes rewritten
-    got = refine_onsets(codes, speed, attrs, PAIRS, TAKES, 0.005, max_back)
+    settled = np.isin(codes, list(PAIRS)) & ~np.isin(want, list(PAIRS))
+    assert settled.sum() > 20                          # still frames after a movement are the movement's
+    got = refine_onsets(codes, speed, attrs, PAIRS, TAKES, 0.005, max_back, 0.008)
     assert np.array_equal(got[0], want) and np.array_equal(got[1], want_a)
     # chunks of random sizes
-    r = OnsetRefiner(PAIRS, 0.005, max_back, 2, TAKES)
+    r = OnsetRefiner(PAIRS, 0.005, max_back, 2, TAKES, 0.008)
     got_c, got_a, s = [], [], 0
     while s < len(codes):
         e = s + int(rng.integers(1, 40))
@@ -73,16 +89,16 @@ def test_chunks_and_frames_give_the_plain_rule(max_back):
     c, a = r.flush()
     assert np.array_equal(np.concatenate(got_c + [c]), want)
     assert np.array_equal(np.concatenate(got_a + [a]), want_a)
-    # one frame at a time: each frame comes out max_back frames later
-    r = OnsetRefiner(PAIRS, 0.005, max_back, 2, TAKES)
+    # one frame at a time: each frame comes out max_back frames later (at least one)
+    r = OnsetRefiner(PAIRS, 0.005, max_back, 2, TAKES, 0.008)
     out_c, out_a = [], []
     for i in range(len(codes)):
         f = r.push(codes[i].tolist(), speed[i].tolist(), attrs[i].tolist())
-        assert (f is None) == (i < max_back)
+        assert (f is None) == (i < max(1, max_back))
         if f is not None:
             out_c.append(f[0])
             out_a.append(f[1])
-    assert len(out_c) == len(codes) - max_back
+    assert len(out_c) == len(codes) - max(1, max_back)
     c, a = r.flush()
     assert np.array_equal(np.array(out_c + c.tolist()), want)
     assert np.array_equal(np.array(out_a + a.tolist()), want_a)
@@ -176,3 +192,16 @@ def test_a_frame_given_to_a_reach_acts_on_the_reach_object():
                          attrs, onset_pairs(rules, classes), onset_takes(rules, classes), 0.005, 5)
     assert c[:, 0].tolist() == [idle, reach, reach, reach]
     assert a[1, :, 0].tolist() == [1, -1, 4, 0]           # Move, Null, the reach's object 4, Open
+
+
+def test_a_movement_keeps_its_last_frames_while_its_speed_falls():
+    # PutSomethingSomewhere (1) comes to rest; the tree says Take (0) from frame 3, the speed falls to frame 5
+    codes = np.array([[1], [1], [1], [0], [0], [0], [0], [0]])
+    speed = np.array([[0.08], [0.05], [0.03], [0.015], [0.009], [0.006], [0.007], [0.004]])
+    attrs = np.zeros((8, 4, 1), np.int64)
+    attrs[:, 1], attrs[:, 2], attrs[:, 3] = 5, -1, 1      # holding object 5, acting on nothing, closed
+    attrs[:3, 0] = 1                                      # moving while the tree says the movement
+    c, a = refine_onsets(codes, speed, attrs, {0: {1}}, {1: (1, 1, -1, 1)}, floor=0.005, max_back=3)
+    assert c[:, 0].tolist() == [1, 1, 1, 1, 1, 1, 0, 0]   # frame 6 is faster than 5: the rest has begun
+    assert a[:, 0, 0].tolist() == [1, 1, 1, 1, 1, 1, 0, 0]    # those frames move, as the movement's definition says
+    assert (a[:, 1, 0] == 5).all()

@@ -128,8 +128,9 @@ def batch_chunk(engine: AttributeEngine, tl: HandTimeline, c: Chunk, half_w: flo
     kernels.moving_run(speed, angular, engine.moving, th["speed_on"], th["speed_off"], th["angular_on"],
                        th["angular_off"], out.moving)
     acted_out = np.empty((n, H), np.int64)
-    kernels.acted_on_run(dist, approach, held, engine.acted, th["acted_on_radius"],
-                         th["approach_speed"], th["acted_on_hold"], th["recede_speed"], acted_out)
+    kernels.acted_on_run(dist, approach, speed, held, engine.acted, th["acted_on_radius"],
+                         th["approach_speed"], th["approach_heading"], th["acted_on_hold"], th["recede_speed"],
+                         acted_out)
     out.acted_on[:] = acted_out
     out.both_moving[:] = out.moving.any(axis=1)
     # releases: a grip closed on a part in the frame before, open now (the first frame's

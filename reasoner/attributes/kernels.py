@@ -217,23 +217,25 @@ def pair_distance(obj_pos, a, b, distance, connect):
 
 
 @njit(cache=True, error_model="numpy")
-def acted_on_step(dist, approach, held, acted, radius, approach_speed, hold, recede_speed):
+def acted_on_step(dist, approach, speed, held, acted, radius, approach_speed, heading, hold, recede_speed):
     """ObjectActedOn of one frame for each hand, updating ``acted`` (H,) in place.
 
     Both forms run it (the batch form through ``acted_on_run``): the candidate is the nearest object
-    within ``radius`` approached faster than ``approach_speed`` (never the
-    hand's own); the current object stays while the empty hand keeps within
-    ``hold`` of it without moving away faster than ``recede_speed``, unless
-    the candidate is nearer.
+    within ``radius`` approached faster than ``approach_speed`` and than
+    ``heading`` times the hand's ``speed`` (H,), so that the hand heads for
+    it rather than passes it (never the hand's own); the current object stays
+    while the empty hand keeps within ``hold`` of it without moving away
+    faster than ``recede_speed``, unless the candidate is nearer.
     """
     H, O = dist.shape
     for h in range(H):
         mine = held[h]
         c = -1
         best = math.inf
+        need = max(approach_speed, heading * speed[h])
         for o in range(O):
             d = dist[h, o]
-            if d < radius and d < best and approach[h, o] > approach_speed and o != mine:
+            if d < radius and d < best and approach[h, o] > need and o != mine:
                 c = o
                 best = d
         cur = acted[h]
@@ -299,10 +301,10 @@ def frame_state(grip, held_in, given, DA, SA, derived, prev_grip, held, acted, m
     ObjectInHand (``held_step``), ObjectActedOn (``acted_on_step``) and Moving
     with hysteresis; DA (2, 1, H, O) distance and approach, SA (2, 1, H) speed
     and angular speed; ``th``: speed on/off, angular on/off, acted-on radius,
-    approach speed, hold, recede speed, grasp radius.
+    approach speed, hold, recede speed, grasp radius, approach heading.
     """
     held_step(grip, held_in, given, DA[0, 0], derived, prev_grip, th[8], held)
-    acted_on_step(DA[0, 0], DA[1, 0], held, acted, th[4], th[5], th[6], th[7])
+    acted_on_step(DA[0, 0], DA[1, 0], SA[0, 0], held, acted, th[4], th[5], th[9], th[6], th[7])
     moving_step(SA[0, 0], SA[1, 0], moving, th[0], th[1], th[2], th[3])
 
 
@@ -329,14 +331,15 @@ def moving_run(speed, angular, moving, speed_on, speed_off, angular_on, angular_
 
 
 @njit(cache=True, error_model="numpy")
-def acted_on_run(dist, approach, held, acted, radius, approach_speed, hold, recede_speed, out):
+def acted_on_run(dist, approach, speed, held, acted, radius, approach_speed, heading, hold, recede_speed, out):
     """ObjectActedOn over n frames (the batch form): ``acted_on_step`` frame after frame.
 
-    ``dist``/``approach`` (n, H, O), ``held`` (n, H); ``acted`` (H,) is the
+    ``dist``/``approach`` (n, H, O), ``speed`` and ``held`` (n, H); ``acted`` (H,) is the
     state before the first frame and is left at the last frame's; ``out`` (n, H).
     """
     for k in range(dist.shape[0]):
-        acted_on_step(dist[k], approach[k], held[k], acted, radius, approach_speed, hold, recede_speed)
+        acted_on_step(dist[k], approach[k], speed[k], held[k], acted, radius, approach_speed, heading, hold,
+                      recede_speed)
         out[k] = acted
 
 

@@ -66,7 +66,8 @@ class StreamingAttributes:
         th = self.engine.th
         self._th = np.array([th[k] for k in ("speed_on", "speed_off", "angular_on", "angular_off",
                                              "acted_on_radius", "approach_speed", "acted_on_hold",
-                                             "recede_speed", "grasp_radius")], np.float64)
+                                             "recede_speed", "grasp_radius", "approach_heading")],
+                              np.float64)
         self._pd, self._pc, self._pl = np.empty(1), np.empty(1, np.bool_), np.empty(1, np.bool_)
         self._alpha = th["alpha"]
 
@@ -192,7 +193,7 @@ def _warm_up():
     ring_push(0, 0.0, np.zeros((H, 3)), q.copy(), R, RP, RQ, np.zeros(1), np.ones((H, 12)), False)
     mi = np.full(H, -1, np.int64)
     frame_state(np.zeros(H, np.int64), mi.copy(), False, np.zeros((2, 1, H, O)), np.zeros((2, 1, H)),
-                mi.copy(), np.zeros(H, np.int64), mi.copy(), mi.copy(), np.zeros(H, np.bool_), np.zeros(9))
+                mi.copy(), np.zeros(H, np.int64), mi.copy(), mi.copy(), np.zeros(H, np.bool_), np.zeros(10))
     pair_geometry(np.zeros((1, 2, 3)), object_axes(np.repeat(q, 2, 0))[None],
                   np.array([0, 1], np.int64), np.zeros((2, 3, 3)), np.array([0, 1], np.int64),
                   0.1, 0.1, np.empty(1), np.empty(1, np.bool_))
