@@ -216,6 +216,20 @@ def test_the_report_and_the_plan_say_the_joins_were_derived(example_runs):
     assert joined["no_events"] == joined["given"] and joined["given"]
 
 
+@pytest.mark.parametrize("fmt", ["ttl", "nt"])
+def test_the_task_graph_rdf_says_which_joins_were_derived(example_runs, fmt):
+    import rdflib
+    from vrdemo.reasoner.knowledge.namespace import VR
+    from vrdemo.reasoner.taskgraph import task_graph_from_results, task_graph_rdf_text
+    model, runs = example_runs
+    for name, derived in (("given", False), ("no_events", True)):
+        g = rdflib.Graph().parse(data=task_graph_rdf_text(task_graph_from_results([runs[name]], model.rules),
+                                                         fmt=fmt), format="turtle" if fmt == "ttl" else "nt")
+        snaps = set(g.subjects(rdflib.RDF.type, VR.Snap))
+        assert len(snaps) == len(runs[name].snaps)
+        assert [g.value(s, VR.derived).toPython() for s in snaps] == [derived] * len(snaps)
+
+
 def test_online_recogniser_derives_the_joins_the_pipeline_derives(example_runs, tmp_path):
     from builders import online_labels
     model, runs = example_runs

@@ -149,6 +149,10 @@ class Syntax:
     def string(self, s: str) -> str:
         return nt_literal(s)
 
+    def boolean(self, b: bool) -> str:
+        lex = "true" if b else "false"
+        return lex if self.turtle else f'"{lex}"^^<{XSD.boolean}>'
+
     def rdf_type(self) -> str:
         return "a" if self.turtle else _RDF_TYPE
 

@@ -111,6 +111,7 @@ class VR(DefinedNamespace):
     precedes: URIRef           # TaskStep -> TaskStep, transitive (next is a sub-property)
     hasAttributeValue: URIRef  # super-property of the seven attribute properties
     # datatype properties
+    derived: URIRef            # Snap -> boolean: from the connector mechanism (no snap events)
     time: URIRef               # Frame -> xsd:double seconds
     index: URIRef              # Frame/TaskStep -> xsd:integer
     line: URIRef               # Frame -> xsd:integer (line in the recording)

@@ -28,7 +28,7 @@ def _rdf_blocks(G: nx.DiGraph, rec: str, syn: Syntax):
         "step", "activity", "label", "index", "channel", "demonstrations", "hand", "holds", "actsOn",
         "involves", "startTime", "endTime", "duration", "startFrame", "endFrame", "segment", "effect",
         "time", "joins", "next", "dependsOn", "objectType", "hasConnector", "goal", "role",
-        "unattachedEffect")}
+        "unattachedEffect", "derived")}
     label = syn.vr(RDFS.label)
     T_STEP, T_EFFECT, T_SNAP, T_OBJ, T_CONN = (V(VR[c]) for c in ("TaskStep", "Effect", "Snap",
                                                                    "PhysicalObject", "Connector"))
@@ -62,7 +62,9 @@ def _rdf_blocks(G: nx.DiGraph, rec: str, syn: Syntax):
         return ci
 
     def effect_pairs(e):
-        ep = [(a, T_EFFECT)] + ([(a, T_SNAP)] if e.get("type") == "snap" else [])
+        ep = [(a, T_EFFECT)]
+        if e.get("type") == "snap":
+            ep += [(a, T_SNAP), (P["derived"], syn.boolean(bool(e.get("derived"))))]
         if e.get("t") is not None:
             ep.append((P["time"], syn.double(float(e["t"]))))
         return ep + [(P["joins"], connector(c)) for c in e.get("connectors", [])]
@@ -147,7 +149,8 @@ def task_graph_to_rdf(G: nx.DiGraph, rec_id: str | None = None):
     ``vr:activity`` (class), ``vr:label`` (name), ``vr:index``,
     ``vr:channel``, ``vr:hand``, ``vr:holds``, ``vr:actsOn``,
     ``vr:involves``, times, ``vr:segment``, ``vr:demonstrations``,
-    ``vr:effect`` (a ``vr:Snap`` that ``vr:joins`` two connectors); edges
+    ``vr:effect`` (a ``vr:Snap`` that ``vr:joins`` two connectors, ``vr:derived`` true when the
+    recording logged no snap events and the join comes from the connector mechanism); edges
     become ``vr:next`` and ``vr:dependsOn``. The same triples as
     :func:`task_graph_rdf_text`, parsed.
 
