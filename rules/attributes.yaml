@@ -25,7 +25,7 @@ thresholds:
   # ObjectActedOn (table 1: the object the hand approaches, distance -> 0).
   acted_on_radius: 1.00   # m from the hand to the object's box: a reach can start an arm's length away
   approach_speed: 0.02    # m/s the distance must shrink by for the hand to be approaching
-  approach_heading: 0.50  # ... and by this share of the hand's speed: it heads for the object, not past it
+  approach_heading: 0.50  # cosine: the hand heads for the object's centre (within 60 degrees), not past it
   acted_on_hold: 0.30     # m: a hand that has approached an object and stays this close keeps acting on it
   recede_speed: 0.05      # m/s: ... unless it moves away from it faster than this
   # ObjectInHand when a recording has no `held` field (spec): the nearest
@@ -61,8 +61,8 @@ attributes:
     values: [Something, Null]
     computed: >-
       the nearest object within acted_on_radius that the hand approaches
-      faster than approach_speed and than approach_heading times its
-      own speed (it heads for the object), kept while the empty hand stays within
+      faster than approach_speed and heads for (its velocity within
+      acos(approach_heading) of the way to the object's centre), kept while the empty hand stays within
       acted_on_hold of it and does not move away faster than recede_speed;
       never the object in the hand
   - name: HandState

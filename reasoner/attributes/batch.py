@@ -107,8 +107,8 @@ def batch_chunk(engine: AttributeEngine, tl: HandTimeline, c: Chunk, half_w: flo
     A = np.empty((n, c.obj_quat.shape[1], 3, 3))     # object axes; still objects reuse them
     kernels.object_axes_rows(np.ascontiguousarray(c.obj_quat), A)
     O = len(engine.geo.half)
-    dist, approach = np.empty((n, H, O)), np.empty((n, H, O))
-    kernels.hand_object(c.hand_pos, vel, c.obj_pos, A, engine.geo.half, dist, approach)
+    dist, approach, heads = np.empty((n, H, O)), np.empty((n, H, O)), np.empty((n, H, O))
+    kernels.hand_object(c.hand_pos, vel, c.obj_pos, A, engine.geo.half, dist, approach, heads)
     out = empty_attributes(n, H)
     out.line[:] = c.line
     out.t[:] = t
@@ -128,7 +128,7 @@ def batch_chunk(engine: AttributeEngine, tl: HandTimeline, c: Chunk, half_w: flo
     kernels.moving_run(speed, angular, engine.moving, th["speed_on"], th["speed_off"], th["angular_on"],
                        th["angular_off"], out.moving)
     acted_out = np.empty((n, H), np.int64)
-    kernels.acted_on_run(dist, approach, speed, held, engine.acted, th["acted_on_radius"],
+    kernels.acted_on_run(dist, approach, heads, held, engine.acted, th["acted_on_radius"],
                          th["approach_speed"], th["approach_heading"], th["acted_on_hold"], th["recede_speed"],
                          acted_out)
     out.acted_on[:] = acted_out

@@ -70,12 +70,13 @@ def object_axes_rows(q, out):
 
 
 @njit(cache=True, error_model="numpy")
-def hand_object(hand_pos, vel, obj_pos, axes, half, dist, approach):
-    """Distance from each hand to each object's box, and how fast it shrinks.
+def hand_object(hand_pos, vel, obj_pos, axes, half, dist, approach, heading):
+    """Distance from each hand to each object's box, how fast it shrinks, and where the hand heads.
 
     hand_pos, vel (F, H, 3); obj_pos (F, O, 3); axes (F, O, 3, 3); half (O, 3).
-    Fills dist and approach (F, H, O); approach > 0: the hand moves towards
-    the box (0 inside it).
+    Fills dist, approach and heading (F, H, O); approach > 0: the hand moves
+    towards the box (0 inside it); heading: the cosine of the angle between
+    the hand's velocity and the way to the object's centre (0 when still).
     """
     F, H = hand_pos.shape[0], hand_pos.shape[1]
     O = obj_pos.shape[1]
@@ -83,10 +84,13 @@ def hand_object(hand_pos, vel, obj_pos, axes, half, dist, approach):
         for h in range(H):
             hx, hy, hz = hand_pos[f, h, 0], hand_pos[f, h, 1], hand_pos[f, h, 2]
             vx, vy, vz = vel[f, h, 0], vel[f, h, 1], vel[f, h, 2]
+            v = math.sqrt(vx * vx + vy * vy + vz * vz)
             for o in range(O):
                 dx = hx - obj_pos[f, o, 0]
                 dy = hy - obj_pos[f, o, 1]
                 dz = hz - obj_pos[f, o, 2]
+                r = math.sqrt(dx * dx + dy * dy + dz * dz)
+                heading[f, h, o] = 0.0 if v <= 0.0 or r <= 0.0 else -(vx * dx + vy * dy + vz * dz) / (v * r)
                 d2 = 0.0
                 dot = 0.0
                 for i in range(3):
@@ -217,13 +221,13 @@ def pair_distance(obj_pos, a, b, distance, connect):
 
 
 @njit(cache=True, error_model="numpy")
-def acted_on_step(dist, approach, speed, held, acted, radius, approach_speed, heading, hold, recede_speed):
+def acted_on_step(dist, approach, heads, held, acted, radius, approach_speed, heading, hold, recede_speed):
     """ObjectActedOn of one frame for each hand, updating ``acted`` (H,) in place.
 
     Both forms run it (the batch form through ``acted_on_run``): the candidate is the nearest object
-    within ``radius`` approached faster than ``approach_speed`` and than
-    ``heading`` times the hand's ``speed`` (H,), so that the hand heads for
-    it rather than passes it (never the hand's own); the current object stays
+    within ``radius`` approached faster than ``approach_speed`` that the
+    hand heads for (``heads`` (H, O), the cosine to its centre, at least
+    ``heading``) rather than passes (never the hand's own); the current object stays
     while the empty hand keeps within ``hold`` of it without moving away
     faster than ``recede_speed``, unless the candidate is nearer.
     """
@@ -232,10 +236,10 @@ def acted_on_step(dist, approach, speed, held, acted, radius, approach_speed, he
         mine = held[h]
         c = -1
         best = math.inf
-        need = max(approach_speed, heading * speed[h])
         for o in range(O):
             d = dist[h, o]
-            if d < radius and d < best and approach[h, o] > need and o != mine:
+            if d < radius and d < best and approach[h, o] > approach_speed and heads[h, o] >= heading \
+                    and o != mine:
                 c = o
                 best = d
         cur = acted[h]
@@ -299,12 +303,12 @@ def frame_state(grip, held_in, given, DA, SA, derived, prev_grip, held, acted, m
     """The streaming form's per-frame state after its geometry, in one call.
 
     ObjectInHand (``held_step``), ObjectActedOn (``acted_on_step``) and Moving
-    with hysteresis; DA (2, 1, H, O) distance and approach, SA (2, 1, H) speed
+    with hysteresis; DA (3, 1, H, O) distance, approach and heading, SA (2, 1, H) speed
     and angular speed; ``th``: speed on/off, angular on/off, acted-on radius,
     approach speed, hold, recede speed, grasp radius, approach heading.
     """
     held_step(grip, held_in, given, DA[0, 0], derived, prev_grip, th[8], held)
-    acted_on_step(DA[0, 0], DA[1, 0], SA[0, 0], held, acted, th[4], th[5], th[9], th[6], th[7])
+    acted_on_step(DA[0, 0], DA[1, 0], DA[2, 0], held, acted, th[4], th[5], th[9], th[6], th[7])
     moving_step(SA[0, 0], SA[1, 0], moving, th[0], th[1], th[2], th[3])
 
 
@@ -331,14 +335,14 @@ def moving_run(speed, angular, moving, speed_on, speed_off, angular_on, angular_
 
 
 @njit(cache=True, error_model="numpy")
-def acted_on_run(dist, approach, speed, held, acted, radius, approach_speed, heading, hold, recede_speed, out):
+def acted_on_run(dist, approach, heads, held, acted, radius, approach_speed, heading, hold, recede_speed, out):
     """ObjectActedOn over n frames (the batch form): ``acted_on_step`` frame after frame.
 
-    ``dist``/``approach`` (n, H, O), ``speed`` and ``held`` (n, H); ``acted`` (H,) is the
+    ``dist``/``approach``/``heads`` (n, H, O), ``held`` (n, H); ``acted`` (H,) is the
     state before the first frame and is left at the last frame's; ``out`` (n, H).
     """
     for k in range(dist.shape[0]):
-        acted_on_step(dist[k], approach[k], speed[k], held[k], acted, radius, approach_speed, heading, hold,
+        acted_on_step(dist[k], approach[k], heads[k], held[k], acted, radius, approach_speed, heading, hold,
                       recede_speed)
         out[k] = acted
 

@@ -126,7 +126,7 @@ def stream_frame(R, RP, RQ, n, lo, hi, m, half_w, hand_pos, obj_pos, axes, half,
 
     The ring as in ``ring_push``; ``lo``/``hi`` are the previous window's
     bounds (they only move forward); returns the new ones. Speed and angular
-    speed go to SA (2, 1, H), distance and approach to DA (2, 1, H, O); idx (3,)
+    speed go to SA (2, 1, H), distance, approach and heading to DA (3, 1, H, O); idx (3,)
     is scratch. Calls the same kernels as the batch form.
     """
     times = R[0]
@@ -140,5 +140,5 @@ def stream_frame(R, RP, RQ, n, lo, hi, m, half_w, hand_pos, obj_pos, axes, half,
     idx[0], idx[1], idx[2] = lo, m, hi
     window_speeds(times, R[1], R[2], RP[0], RP[1], RQ[0], RQ[1], idx[0:1], idx[1:2], idx[2:3],
                   half_w * 0.5, SA[0], SA[1], vel)
-    hand_object(hand_pos, vel, obj_pos, axes, half, DA[0], DA[1])
+    hand_object(hand_pos, vel, obj_pos, axes, half, DA[0], DA[1], DA[2])
     return lo, hi

@@ -53,7 +53,7 @@ class StreamingAttributes:
         self._axes = None
         self._SA, self._vel = np.empty((2, 1, H)), np.empty((1, H, 3))      # speed, angular speed
         self._SA0 = self._SA[:, 0]          # the frame's speed and angular speed, (2, H): a view made once
-        self._DA = np.empty((2, 1, H, O))                                    # distance, approach
+        self._DA = np.empty((3, 1, H, O))                                    # distance, approach, heading
         self._idx = np.empty(3, np.int64)
         # per-frame state, updated in place by kernels.frame_state
         self._HA = np.full((2, H), -1, np.int64)   # ObjectInHand, ObjectActedOn (the latter carried)
@@ -192,7 +192,7 @@ def _warm_up():
     RQ[:, :, :, 3] = 1.0
     ring_push(0, 0.0, np.zeros((H, 3)), q.copy(), R, RP, RQ, np.zeros(1), np.ones((H, 12)), False)
     mi = np.full(H, -1, np.int64)
-    frame_state(np.zeros(H, np.int64), mi.copy(), False, np.zeros((2, 1, H, O)), np.zeros((2, 1, H)),
+    frame_state(np.zeros(H, np.int64), mi.copy(), False, np.zeros((3, 1, H, O)), np.zeros((2, 1, H)),
                 mi.copy(), np.zeros(H, np.int64), mi.copy(), mi.copy(), np.zeros(H, np.bool_), np.zeros(10))
     pair_geometry(np.zeros((1, 2, 3)), object_axes(np.repeat(q, 2, 0))[None],
                   np.array([0, 1], np.int64), np.zeros((2, 3, 3)), np.array([0, 1], np.int64),
@@ -204,5 +204,5 @@ def _warm_up():
                          np.array([0], np.int64), np.array([1], np.int64), np.zeros((2, 3)), 0.0,
                          np.empty(1, np.bool_))
     stream_frame(R, RP, RQ, 1, 0, 0, 0, 0.1, z3, np.zeros((1, O, 3)), axes, np.zeros((O, 3)),
-                 np.empty((2, 1, H)), np.empty((1, H, 3)), np.empty((2, 1, H, O)), np.empty(3, np.int64))
+                 np.empty((2, 1, H)), np.empty((1, H, 3)), np.empty((3, 1, H, O)), np.empty(3, np.int64))
     _WARM = True

@@ -56,8 +56,8 @@ def test_the_same_seed_gives_the_same_start_state():
 
 def test_plan_steps_take_their_pairs_join_and_releases_their_hands_part():
     steps = {s.id: s for s in steps_from_plan(PLAN)}
-    assert (steps["s5"].part, steps["s5"].mate, steps["s5"].connectors) == ("rod_1", "node_1", ("rod_1.a", "node_1.c0"))
-    assert steps["s8"].part == "rod_1" and steps["s17"].part == "node_1"
+    assert (steps["s8"].part, steps["s8"].mate, steps["s8"].connectors) == ("rod_1", "node_1", ("rod_1.a", "node_1.c0"))
+    assert steps["s9"].part == "rod_1" and steps["s19"].part == "node_1"
 
 
 def test_an_align_step_takes_the_join_of_its_parts_sub_assemblies():
