@@ -55,6 +55,14 @@ def test_core_turtle_has_ontology_header_and_classes(core):
     assert (VR.next, RDFS.subPropertyOf, VR.precedes) in core
 
 
+def test_the_granular_activities_of_table_2_are_approach_revolve_and_pin_in_hole(core):
+    granular = set(core.subjects(RDFS.subClassOf, VR.GranularActivity))
+    assert granular == {VR.Approach, VR.Revolve, VR.PinInHole}
+    assert (VR.GranularActivity, RDFS.subClassOf, VR.Activity) in core
+    assert all((c, RDFS.subClassOf, VR.TwoHandActivity) in core for c in granular)
+    assert "Move, Something, Something, Close" in str(core.value(VR.GranularActivity, RDFS.comment))
+
+
 def test_core_uses_only_declared_namespace_terms(core):
     """Every core-namespace IRI in the Turtle is a term of the closed ``VR`` namespace."""
     terms = {str(t) for t in core.all_nodes() if isinstance(t, URIRef) and str(t).startswith(BASE)}

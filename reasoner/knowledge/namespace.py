@@ -64,6 +64,7 @@ class VR(DefinedNamespace):
     Activity: URIRef
     OneHandActivity: URIRef
     TwoHandActivity: URIRef
+    GranularActivity: URIRef   # table 2's Granular: Approach, Revolve, PinInHole (section 3.5)
     Idle: URIRef
     Reach: URIRef
     Take: URIRef
