@@ -255,7 +255,7 @@ class OnsetRefiner:
         self.codes: list = []         # the frames not final yet (the last ``keep`` at most)
         self.speed: list = []
         self.attrs: list = []
-        self.prev = [-1] * hands      # each hand's activity at the last frame, as recognised
+        self.prev = [-1] * hands      # each hand's activity at the last frame, as labelled
 
     @classmethod
     def from_rules(cls, rules: Rules, classes: list[str], rate_hz: float, hands: int) -> "OnsetRefiner":
