@@ -17,6 +17,8 @@ thresholds:
   onset_floor: 0.005      # m/s: below this the speed is rest, not a rising movement
   onset_max_back: 0.40    # s: how far back before a recognised movement its onset is looked for
   # A movement's last frames, while its speed still falls to rest, are the movement's.
+  # settle_floor, rest_shift and rest_lever were chosen on the shipped examples
+  # (docs/accuracy.md), not on the held-out recordings.
   settle_floor: 0.015     # m/s: below this the movement has come to rest
   # A change between two two-hand activities moves to where the pair rests (see
   # reasoner/rests.py): both hands below speed_off and angular_off.
