@@ -71,7 +71,7 @@ from numba.extending import overload
 
 from .records import Attributes
 from .rules import FEATURES, Rules
-from .tree import TRUE_VALUE
+from .tree import pattern_bits
 
 __all__ = ["HAND_FIELDS", "onset_pairs", "onset_takes", "onset_step", "onset_run", "OnsetRefiner",
            "refine_onsets", "hand_attributes", "with_hand_attributes"]
@@ -128,7 +128,7 @@ def onset_takes(rules: Rules, classes: list[str]) -> dict[int, tuple[int, ...]]:
     out = {}
     for y in sorted({m for ms in onset_pairs(rules, classes).values() for m in ms}):
         pattern = defs[classes[y]]
-        take = [int(pattern[att] == TRUE_VALUE[att]) if att in pattern else -1 for att, _ in HAND_FIELDS]
+        take = pattern_bits(pattern, [att for att, _ in HAND_FIELDS])
         take[_MOVING_ROW] = 1
         out[index[classes[y]]] = tuple(take)
     return out

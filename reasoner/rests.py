@@ -55,7 +55,7 @@ from numba import njit
 
 from .records import Attributes
 from .rules import FEATURES, Rules
-from .tree import TRUE_VALUE
+from .tree import pattern_bits
 
 __all__ = ["PAIR_FLAGS", "rest_snaps", "rest_takes", "pair_rest", "pair_flags", "with_pair_flags", "rest_step", "rest_run", "RestRefiner",
            "refine_rests"]
@@ -78,9 +78,7 @@ def rest_takes(rules: Rules, classes: list[str]) -> np.ndarray:
     out = np.full((len(classes), len(PAIR_FLAGS)), -1, np.int64)
     for a in rules.activities_for("both"):
         if a.name in classes:
-            for r, (att, _) in enumerate(PAIR_FLAGS):
-                if att in a.pattern:
-                    out[classes.index(a.name), r] = int(a.pattern[att] == TRUE_VALUE[att])
+            out[classes.index(a.name)] = pattern_bits(a.pattern, [att for att, _ in PAIR_FLAGS])
     return out
 
 
@@ -213,8 +211,9 @@ class RestRefiner:
         self.flags.append(list(flags))
         t = len(cs) - 1 - self.W
         if t >= self.done:
-            rest_step(cs, self.orig, self.speed, self.rest, self.flags, t, len(cs) - 1, self._snap,
-                      self._take, self.W)
+            if t >= 1 and self.orig[t] != self.orig[t - 1]:      # (most frames change nothing)
+                rest_step(cs, self.orig, self.speed, self.rest, self.flags, t, len(cs) - 1, self._snap,
+                          self._take, self.W)
             self.done = t + 1
         if len(cs) > self.keep and self.done > self.W:
             self.done -= 1

@@ -18,6 +18,7 @@ from ..records import Attributes, Chunk, Header
 from . import kernels, speeds
 from .engine import AttributeEngine
 from .frames import empty_attributes
+from .joins import releases
 
 __all__ = ["compute_attributes", "HandTimeline", "batch_chunk"]
 
@@ -133,21 +134,21 @@ def batch_chunk(engine: AttributeEngine, tl: HandTimeline, c: Chunk, half_w: flo
                          acted_out)
     out.acted_on[:] = acted_out
     out.both_moving[:] = out.moving.any(axis=1)
-    # releases: a grip closed on a part in the frame before, open now (the first frame's
-    # "before" is the previous chunk's last)
-    closed = out.closed
-    prev_closed = np.concatenate([np.array(engine.before[0], bool).reshape(1, H), closed[:-1]])
+    # releases (:func:`.joins.releases`) happen where a grip opens; the first frame's "before"
+    # is the previous chunk's last
+    grip = c.grip.astype(np.int64)
+    prev_grip = np.concatenate([np.array(engine.before[0], np.int64).reshape(1, H), grip[:-1]])
     prev_held = np.concatenate([np.array(engine.before[1], np.int64).reshape(1, H), held[:-1]])
-    released = prev_closed & ~closed & (prev_held >= 0)
+    released = {k: rel for k in np.flatnonzero((prev_grip > grip).any(axis=1)).tolist()
+                if (rel := releases(prev_grip[k].tolist(), prev_held[k].tolist(), grip[k].tolist()))}
     # two hands: sub-assemblies change only at snap events and releases, so walk runs between them
     keys, rows = [], []
-    change = sorted(set(np.flatnonzero(released.any(axis=1)).tolist())
-                    | {k for k in range(n) if c.events[k]})
+    change = sorted(set(released) | {k for k in range(n) if c.events[k]})
     bounds = [0] + [k + 1 for k in change] + [n]
     held_l = held.tolist()
     for s, e in zip(bounds[:-1], bounds[1:]):
         if s > 0:
-            _frame_done(engine, c, s - 1, released[s - 1], prev_held[s - 1])
+            _frame_done(engine, c, s - 1, released.get(s - 1, []))
         if H == 2 and e > s:
             both = (held[s:e, 0] >= 0) & (held[s:e, 1] >= 0)
             for k in (np.flatnonzero(both) + s).tolist():
@@ -163,9 +164,8 @@ def batch_chunk(engine: AttributeEngine, tl: HandTimeline, c: Chunk, half_w: flo
     return out
 
 
-def _frame_done(engine: AttributeEngine, c: Chunk, k: int, released, prev_held):
-    """:meth:`.engine.AttributeEngine.frame_done` for frame ``k`` of chunk ``c``."""
-    rel = [(h, int(prev_held[h])) for h in np.flatnonzero(released).tolist()]
+def _frame_done(engine: AttributeEngine, c: Chunk, k: int, rel):
+    """:meth:`.engine.AttributeEngine.frame_done` for frame ``k`` of chunk ``c``, which releases ``rel``."""
     if k > 0:
         pos, quat, conn = c.obj_pos[k - 1], c.obj_quat[k - 1], c.connectable[k - 1]
     else:

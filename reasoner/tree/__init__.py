@@ -13,7 +13,7 @@ Modules, one job each:
 * :mod:`.persist` -- model files; :mod:`.table` -- CSV and ARFF tables.
 """
 from .c45 import C45, C45_FORMAT
-from .codes import BIT, TRUE_VALUE, both_code, code_of, frame_codes, hand_code, values_of
+from .codes import BIT, TRUE_VALUE, both_code, code_of, frame_codes, hand_code, pattern_bits, values_of
 from .measures import add_errs, gain_ratio, info_gain
 from .model import ALGORITHMS, MODEL_FORMAT, NO_ACTIVITY, ActivityModel, ModelError
 from .nodes import Attribute, Node, Path
@@ -24,7 +24,7 @@ from .training import (SampleSet, Training, TrainingError, definition_at, extend
                        unknown_codes)
 
 __all__ = ["C45", "C45_FORMAT", "Attribute", "Node", "Path", "add_errs", "gain_ratio", "info_gain",
-           "TRUE_VALUE", "BIT", "code_of", "values_of", "hand_code", "both_code", "frame_codes",
+           "TRUE_VALUE", "BIT", "code_of", "values_of", "pattern_bits", "hand_code", "both_code", "frame_codes",
            "NO_ACTIVITY", "ALGORITHMS", "MODEL_FORMAT", "ActivityModel", "ModelError",
            "default_model_path", "load_model", "save_model", "load_tree", "save_tree",
            "TableError", "read_table", "read_csv", "read_arff",

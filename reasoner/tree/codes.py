@@ -22,7 +22,7 @@ import numpy as np
 from ..records import Attributes
 from ..rules import FEATURES, Rules
 
-__all__ = ["TRUE_VALUE", "BIT", "code_of", "values_of", "hand_code", "both_code", "frame_codes"]
+__all__ = ["TRUE_VALUE", "BIT", "code_of", "values_of", "pattern_bits", "hand_code", "both_code", "frame_codes"]
 
 #: The value of each feature that its bit 1 stands for.
 TRUE_VALUE = {"Moving": "Move", "ObjectInHand": "Something", "ObjectActedOn": "Something",
@@ -56,6 +56,18 @@ def values_of(scope: str, code: int, rules: Rules) -> dict[str, str]:
         false = next(v for v in rules.attribute(name).values if v != true)
         out[name] = true if (code >> bit) & 1 else false
     return out
+
+
+def pattern_bits(pattern, names) -> list[int]:
+    """What an activity's definition ``pattern`` says of each attribute in ``names``, as a bit.
+
+    1 where it names the attribute's value in :data:`TRUE_VALUE`, 0 where it
+    names the other value, -1 where it names none.
+
+    >>> pattern_bits({"Moving": "Move", "HandState": "Open"}, ["Moving", "ObjectInHand", "HandState"])
+    [1, -1, 0]
+    """
+    return [int(pattern[n] == TRUE_VALUE[n]) if n in pattern else -1 for n in names]
 
 
 def hand_code(moving, in_hand, acted_on, closed):
