@@ -47,6 +47,11 @@ class Demo:
     plan: object = field(default=None, repr=False)
 
     @property
+    def aims(self) -> list:
+        """Where the person aims each join at what it sees (:mod:`.aim`); none without a plan."""
+        return list(self.plan.aims) if self.plan is not None else []
+
+    @property
     def duration(self) -> float:
         """Time of the last frame, s."""
         return float(self.t[-1]) if len(self.t) else 0.0

@@ -19,6 +19,7 @@ from ...reasoner.geometry import quat_multiply, quat_normalise, quat_rotate
 from ..poses import axis_angle, box_corners, compose, frame_quat, inverse, minjerk, obb_overlap, \
     relative, shortest_arc, yaw_quat
 from ..scene.snap import mated_pose
+from .aim import Aim
 from .timeline import Plan
 
 __all__ = ["join_step", "put_down_step"]
@@ -44,11 +45,16 @@ def join_step(plan: Plan, A: str, B: str, bring: str, onto: str):
     _both(plan, _grasp_idle_start(plan, B), plan.t[B], "waiting")
     path = _Insertion(plan, B, xo, yo, cx, cy)
     # 3. lift X to a ready pose, far from Y, roughly facing it; hold still
-    _lift_ready(plan, A, B, path)
-    # 4. approach, revolve, push in: one parametric path per phase
-    _push_in(plan, B, path)
+    t_watch = _lift_ready(plan, A, B, path)
+    # 4. approach, revolve, push in: one parametric path per phase; the person
+    # aims them at where Y and X are seen to be as the carry begins (:mod:`.aim`)
+    t_look = plan.t[B]
+    mate_pose = (path.yp.copy(), path.yq.copy())
+    part_offset = tuple(np.array(v, float) for v in plan.offset[B][xo])
+    t_aimed = _push_in(plan, B, path)
     # 5. let go: the part snaps (belief: exactly mated), the hand retreats
-    _let_go(plan, A, B, path)
+    t_release, t_done = _let_go(plan, A, B, path)
+    plan.aims.append(Aim(B, xo, yo, mate_pose, part_offset, t_watch, t_look, t_aimed, t_release, t_done))
 
 
 def _bring_to_meet(plan: Plan, A: str, B: str, yo: str, cy):
@@ -130,7 +136,8 @@ class _Insertion:
         return hi
 
 
-def _lift_ready(plan: Plan, A: str, B: str, path: _Insertion):
+def _lift_ready(plan: Plan, A: str, B: str, path: _Insertion) -> float:
+    """Lift X and carry it to the ready pose, then hold still; returns when the hold begins."""
     rng = plan.rng
     th_r = path.th0 + float(rng.uniform(0.2, 0.5))
     ready = path.hand_of(0.17 + rng.uniform(0, 0.05), th_r, path.lat0 + np.array([0, 0, 0.05]))
@@ -143,9 +150,11 @@ def _lift_ready(plan: Plan, A: str, B: str, path: _Insertion):
     plan.hold(B, plan.dur(0.5), "Take")
     plan.sync({A: "Take", B: "Take"})
     _both(plan, t_idle, plan.t[B], "waiting")
+    return t_idle
 
 
-def _push_in(plan: Plan, B: str, path: _Insertion):
+def _push_in(plan: Plan, B: str, path: _Insertion) -> float:
+    """Approach, turn, push in; returns when the carry from the ready pose ends."""
     rng, gap = plan.rng, path.gap
     th0, th_res, lat0 = path.th0, path.th_res, path.lat0
     hand_of = path.hand_of
@@ -156,6 +165,7 @@ def _push_in(plan: Plan, B: str, path: _Insertion):
     lat2 = lat0 * 0.1
     s_end = float(rng.uniform(0.0015, 0.004))
     plan.move(B, *hand_of(*k1), plan.move_time(*plan.pose[B], *hand_of(*k1)), "PutSomethingSomewhere")
+    t_aimed = plan.t[B]
     # the carry from the ready pose is one movement; the person starts aligning X
     # once it is within a hand's width of Y's connector (drawn per join): before
     # that X is carried, not yet approached to Y
@@ -181,6 +191,7 @@ def _push_in(plan: Plan, B: str, path: _Insertion):
     # still, the part in place, waiting for the grip button: holding, as every still hold is
     plan.hold(B, max(0.0, rng.normal(plan.person.grip_delay, 0.02)), "Take")
     _both(plan, t_in_line, plan.t[B], "inserting")    # until the grip opens
+    return t_aimed
 
 
 def _homing_time(plan: Plan, B: str, path: _Insertion, reach: float) -> float:
@@ -201,8 +212,10 @@ def _homing_time(plan: Plan, B: str, path: _Insertion, reach: float) -> float:
     return seg.t1
 
 
-def _let_go(plan: Plan, A: str, B: str, path: _Insertion):
+def _let_go(plan: Plan, A: str, B: str, path: _Insertion) -> tuple[float, float]:
+    """Open, retreat, rest; returns when the grip opens and when the retreat ends."""
     rng, xo, yo = plan.rng, path.xo, path.yo
+    t_release = plan.t[B]
     plan.open(B)
     delta = compose(*path.target, *inverse(*plan.obj[xo]))
     for m in plan.members(xo):
@@ -216,8 +229,10 @@ def _let_go(plan: Plan, A: str, B: str, path: _Insertion):
     bp, bq = plan.pose[B]
     back = bp + path.o * float(rng.uniform(0.08, 0.14)) + np.array([0, 0, 0.05])
     plan.move(B, back, bq, plan.dur(0.6), "Release")
+    t_done = plan.t[B]
     plan.hold(B, plan.dur(0.5), "Idle")
     plan.sync({A: "Take", B: "Idle"})
+    return t_release, t_done
 
 
 def _fq(c):

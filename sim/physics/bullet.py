@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..humans import Demo
+from ..humans.aim import Aiming
 from ..poses import compose, frame_quat, relative
 from ..scene import Scene
 from ..scene.snap import plan_snaps
@@ -208,10 +209,18 @@ def play_physics(demo: Demo, client: BulletClient | None = None):
     last: dict[str, tuple] = {}
     frames = []
     t_prev = 0.0
+    aiming = Aiming(demo.aims, hands)
+    cmd = {h: (demo.hand_pos[0][i], demo.hand_quat[0][i]) for i, h in enumerate(hands)}
+
+    def seen(aim):                       # the mate, and the part in the hand's frame, as they are
+        return w.state.pose[aim.mate], relative(*cmd[aim.hand], *w.state.pose[aim.part])
+
     for k in range(len(demo.t)):
-        hp, hq, g = demo.hand_pos[k], demo.hand_quat[k], demo.grip[k]
+        g = demo.grip[k]
+        hp, hq = aiming.hand_poses(demo.t[k], demo.hand_pos[k], demo.hand_quat[k], seen)
         for i, h in enumerate(hands):
             c.resetBasePositionAndOrientation(w.hand_body[h], hp[i].tolist(), hq[i].tolist())
+            cmd[h] = (hp[i], hq[i])
         n = int(np.clip(round((demo.t[k] - t_prev) / SUBSTEP), 1 if k else 0, 8))
         t_prev = demo.t[k]
         for _ in range(n):

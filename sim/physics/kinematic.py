@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..humans import Demo
+from ..humans.aim import Aiming
 from ..poses import box_corners, compose, obb_overlap, relative
 from ..scene.snap import plan_snaps
 from .state import WorldState, connectable_of, frame_dict, grasp_target
@@ -69,8 +70,14 @@ def play_kinematic(demo: Demo):
     prev = np.zeros(len(hands), np.int8)
     cache: dict = {}
     frames = []
+    aiming = Aiming(demo.aims, hands)
+
+    def seen(aim):                       # the mate, and the part in the hand's frame, as they are
+        return state.pose[aim.mate], state.offset[aim.hand][aim.part]
+
     for k in range(len(demo.t)):
-        hp, hq, g = demo.hand_pos[k], demo.hand_quat[k], demo.grip[k]
+        g = demo.grip[k]
+        hp, hq = aiming.hand_poses(demo.t[k], demo.hand_pos[k], demo.hand_quat[k], seen)
         moved: set = set()
         for i, h in enumerate(hands):                       # held parts follow their hands
             for o, (op, oq) in state.offset[h].items():
