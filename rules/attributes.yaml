@@ -42,7 +42,11 @@ thresholds:
   # hole's; 13 mm is the pin entering the hole. Parts with other depths need
   # their own value.
   epsilon_d: 0.013        # m between connector centres
-  epsilon_cos: 0.10       # d_forward + d_up
+  # 0.03 is the pin within about 10 degrees of the hole's axis (14 about one
+  # axis alone). A pin turned 20 degrees off still rests on the mate's face, at
+  # its hole's mouth: with 0.10 the last 20 degrees of every turn into line
+  # were connectable. Chosen on the shipped examples (docs/accuracy.md).
+  epsilon_cos: 0.03       # d_forward + d_up
   # Collide-flag when a recording has no `contacts` field: boxes overlap or
   # are nearer than this.
   contact_margin: 0.005   # m
