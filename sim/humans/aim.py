@@ -1,13 +1,15 @@
 """A person works a part onto its mate where the mate *is*, not where the script believed.
 
 The script (:mod:`.script`) plans every movement on its belief of where the
-parts are. In the PyBullet world that belief drifts from the world by a few
-millimetres: parts settle on the table, a grip closes on a trembling hand, and
-a long sub-assembly held at one end turns the hand's tremor into centimetres
+parts are. In the PyBullet world that belief drifts from the world by up to
+5 mm: parts settle on the table, a grip closes on a trembling hand, and a
+long sub-assembly held at one end turns the hand's tremor into millimetres
 at its far end. A person who brought a part to where the mate was believed to
-be would push a pin 2 mm into a solid node, or turn it 5 mm off the node's
-face. People look: as the part leaves the ready pose they see where the mate
-and the part in their hand are, and aim the rest of the join there.
+be would turn a pin up to 4 mm inside a solid node, or 4 mm off the node's
+face. People look: before the part leaves the ready pose they see where the
+mate and the part in their hand are, and aim the rest of the join there.
+Where the hand does not hold the part (a grasp that missed), the world sees
+nothing to correct: ``seen`` gives the belief back.
 
 An :class:`Aim` says when hand ``hand`` does so for one join. The worlds
 (:mod:`..physics`) run an :class:`Aiming`: while the part is held still at

@@ -213,6 +213,9 @@ def play_physics(demo: Demo, client: BulletClient | None = None):
     cmd = {h: (demo.hand_pos[0][i], demo.hand_quat[0][i]) for i, h in enumerate(hands)}
 
     def seen(aim):                       # the mate, and the part in the hand's frame, as they are
+        o = w.state.held.get(aim.hand)
+        if o is None or w.state.root[o] != w.state.root[aim.part]:
+            return aim.mate_pose, aim.part_offset
         return w.state.pose[aim.mate], relative(*cmd[aim.hand], *w.state.pose[aim.part])
 
     for k in range(len(demo.t)):

@@ -73,6 +73,8 @@ def play_kinematic(demo: Demo):
     aiming = Aiming(demo.aims, hands)
 
     def seen(aim):                       # the mate, and the part in the hand's frame, as they are
+        if aim.part not in state.offset[aim.hand]:
+            return aim.mate_pose, aim.part_offset
         return state.pose[aim.mate], state.offset[aim.hand][aim.part]
 
     for k in range(len(demo.t)):
