@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import csv
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from itertools import chain
 from pathlib import Path
 
@@ -56,6 +56,7 @@ class ReasonResult:
     snaps: list[dict]
     truth: dict | None = None        # channel -> list of activity name or None, when present
     source: str = ""
+    withdrawn: list[dict] = field(default_factory=list)   # joins derived, then withdrawn (:mod:`.attributes.engine`)
 
     @property
     def frames(self) -> int:
@@ -197,7 +198,7 @@ def reason(path, model: ActivityModel, *, allow_truncated: bool = False,
                 rows.append(r)
             truth = {ch: list(col) for ch, col in zip(("left", "right", "both"), zip(*rows))}
         return ReasonResult(header, rec.report, model.classes, t, cat["line"], hand, both, ih, ao, segs,
-                            list(engine.snaps), truth, str(path))
+                            list(engine.snaps), truth, str(path), list(engine.withdrawn))
 
     result = None
     try:

@@ -16,7 +16,7 @@ __all__ = ["report_lines", "timeline_table", "segments_document", "write_json"]
 
 def report_lines(res) -> list[str]:
     """How much of the recording was read: frames labelled, skipped (with reasons), truncation,
-    joins derived where it logs no snap events, unknown fields."""
+    joins derived where it logs no snap events, joins derived and withdrawn, unknown fields."""
     rep = res.report
     lines = [f"{res.source}: {rep.frames:,} frames labelled"
              + (f", {len(rep.skipped)} skipped" if rep.skipped else "")
@@ -29,6 +29,13 @@ def report_lines(res) -> list[str]:
     if derived:
         lines.append(f"  {derived} join{'' if derived == 1 else 's'} derived from the connector mechanism: "
                      "the recording has no snap events")
+    withdrawn = getattr(res, "withdrawn", ())
+    if withdrawn:
+        first = next((s for s in res.snaps if not s.get("derived")), None)
+        when = f" at t = {first['t']:.3f} s" if first else ""
+        n = len(withdrawn)
+        lines.append(f"  {n} derived join{'' if n == 1 else 's'} withdrawn: the recording's first snap event"
+                     f"{when} says it logs its own snaps ({', '.join(' + '.join(s['connectors']) for s in withdrawn)})")
     if rep.unknown_fields:
         lines.append(f"  warning: unknown fields kept for the user and ignored: "
                      f"{', '.join(sorted(rep.unknown_fields))}")
@@ -60,11 +67,13 @@ def timeline_table(res) -> str:
 
 
 def segments_document(res, path) -> dict:
-    """The segments JSON document: the recording, frames, skipped lines, truncation, segments and snaps."""
+    """The segments JSON document: the recording, frames, skipped lines, truncation, segments, snaps
+    and the derived joins withdrawn."""
     return {"recording": str(path), "frames": res.frames,
             "skipped": [{"line": s.line, "reason": s.reason} for s in res.report.skipped],
             "truncated": res.report.truncated,
-            "segments": segments_to_dicts(res.segments), "snaps": res.snaps}
+            "segments": segments_to_dicts(res.segments), "snaps": res.snaps,
+            "withdrawn_snaps": list(getattr(res, "withdrawn", ()))}
 
 
 def write_json(path, obj) -> None:

@@ -239,3 +239,32 @@ def test_online_recogniser_derives_the_joins_the_pipeline_derives(example_runs, 
     assert res.snaps and all(s["derived"] for s in res.snaps)
     assert online.attrs.engine.snaps == res.snaps
     assert [x.both for x in labels] == res.labels("both")
+
+
+def test_joins_withdrawn_when_snap_events_begin_late_are_reported(example_runs, tmp_path):
+    # A recording that logs its second snap but not its first: the first join is derived at its
+    # release, then withdrawn when the first snap event says the recording logs its own snaps.
+    # The report and the segments document say so; nothing is withdrawn silently.
+    from vrdemo.reasoner.pipeline import reason
+    from vrdemo.reasoner.report import report_lines, segments_document
+    model, runs = example_runs
+    given = runs["given"].snaps
+    dst = tmp_path / "late.jsonl.gz"
+    with gzip.open(EXAMPLE, "rt") as f, gzip.open(dst, "wt") as g:
+        g.write(f.readline())
+        for line in f:
+            d = json.loads(line)
+            if any(e.get("type") == "snap" and e["connectors"] == given[0]["connectors"]
+                   for e in d.get("events") or []):
+                d.pop("events")
+            g.write(json.dumps(d) + "\n")
+    res = reason(dst, model)
+    assert [s["connectors"] for s in res.snaps] == [s["connectors"] for s in given[1:]]
+    assert [(frozenset(s["connectors"]), s["derived"]) for s in res.withdrawn] == [
+        (frozenset(given[0]["connectors"]), True)]
+    lines = report_lines(res)
+    said = [line for line in lines[1:] if "withdrawn" in line]
+    assert len(said) == 1 and said[0].startswith("  1 derived join withdrawn") and \
+        f"t = {given[1]['t']:.3f} s" in said[0], lines
+    assert segments_document(res, dst)["withdrawn_snaps"] == res.withdrawn
+    assert not runs["given"].withdrawn and "withdrawn" not in " ".join(report_lines(runs["given"])[1:])
