@@ -86,6 +86,18 @@ class OnlineRecogniser:
         self.held: deque = deque()        # frames waiting for their onset decision
         self.resting: deque = deque()     # frames waiting for their two-hand label's rest decision
 
+    @property
+    def snaps(self) -> list[dict]:
+        """The joins so far, as :attr:`~.pipeline.ReasonResult.snaps` gives them: each ``t``,
+        ``frame``, ``connectors`` and ``derived`` (from the connector mechanism, where the
+        recording logs no snap events)."""
+        return list(self.attrs.engine.snaps)
+
+    @property
+    def withdrawn(self) -> list[dict]:
+        """The joins derived before the recording's first snap event, withdrawn there."""
+        return list(self.attrs.engine.withdrawn)
+
     def _codes(self, a):
         mv, ih, ao, cl = rows = a.moving, a.in_hand, a.acted_on, a.closed
         ht = self.hand_table

@@ -237,7 +237,7 @@ def test_online_recogniser_derives_the_joins_the_pipeline_derives(example_runs, 
     online, labels = online_labels(path, model)
     res = runs["no_events"]
     assert res.snaps and all(s["derived"] for s in res.snaps)
-    assert online.attrs.engine.snaps == res.snaps
+    assert online.snaps == res.snaps and online.withdrawn == []
     assert [x.both for x in labels] == res.labels("both")
 
 
@@ -267,4 +267,7 @@ def test_joins_withdrawn_when_snap_events_begin_late_are_reported(example_runs, 
     assert len(said) == 1 and said[0].startswith("  1 derived join withdrawn") and \
         f"t = {given[1]['t']:.3f} s" in said[0], lines
     assert segments_document(res, dst)["withdrawn_snaps"] == res.withdrawn
+    from builders import online_labels
+    online, _ = online_labels(dst, model)                   # the online form says the same
+    assert online.snaps == res.snaps and online.withdrawn == res.withdrawn
     assert not runs["given"].withdrawn and "withdrawn" not in " ".join(report_lines(runs["given"])[1:])
