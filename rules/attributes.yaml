@@ -23,7 +23,9 @@ thresholds:
   # A change between two two-hand activities moves to where the pair rests (see
   # reasoner/rests.py): both hands below speed_off and angular_off.
   rest_shift: 0.50        # s: how far the change may move
-  rest_lever: 0.15        # m: the pair's speed there is the faster hand's speed plus this times its angular speed
+  # rest_lever: chosen again on the examples re-recorded with the aiming person
+  # (the best mean recall, 97.2 % from 0.1 to 0.45 m; of those, the best precision).
+  rest_lever: 0.45        # m: the pair's speed there is the faster hand's speed plus this times its angular speed
   # ObjectActedOn (table 1: the object the hand approaches, distance -> 0).
   acted_on_radius: 1.00   # m from the hand to the object's box: a reach can start an arm's length away
   approach_speed: 0.02    # m/s the distance must shrink by for the hand to be approaching
