@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["quat_rotate", "quat_conj_rotate", "quat_multiply", "quat_normalise", "box_distance",
+__all__ = ["quat_rotate", "quat_conj_rotate", "quat_multiply", "quat_normalise", "mean_pose", "box_distance",
            "connector_world",
            "connector_test", "cosine_distance", "boxes_overlap", "unity_to_flu", "unity_quat_to_flu"]
 
@@ -93,6 +93,20 @@ def quat_normalise(q: np.ndarray) -> np.ndarray:
     n = np.sqrt(q[..., 0] * q[..., 0] + q[..., 1] * q[..., 1]
                 + q[..., 2] * q[..., 2] + q[..., 3] * q[..., 3])
     return q / n[..., None]
+
+
+def mean_pose(positions, quaternions) -> tuple[np.ndarray, np.ndarray]:
+    """The mean of nearby poses: the mean position, and the normalised mean of the
+    quaternions with their signs aligned to the first (q and -q are one rotation).
+
+    >>> p, q = mean_pose([[0, 0, 0], [0.02, 0, 0]], [[0, 0, 0, 1.0], [0, 0, 0, -1.0]])
+    >>> p.tolist(), q.tolist()
+    ([0.01, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0])
+    """
+    P = np.asarray(positions, float)
+    Q = np.asarray(quaternions, float)
+    Q = Q * np.where((Q @ Q[0]) < 0, -1.0, 1.0)[:, None]
+    return P.mean(axis=0), quat_normalise(Q.mean(axis=0))
 
 
 def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:

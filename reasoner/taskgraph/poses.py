@@ -13,7 +13,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-from ..geometry import quat_conj_rotate, quat_multiply, quat_normalise
+from ..geometry import mean_pose, quat_conj_rotate, quat_multiply, quat_normalise
 
 __all__ = ["Pose", "FramePoses", "relative_pose", "read_poses", "pose_spread"]
 
@@ -100,8 +100,7 @@ def pose_spread(poses: Sequence[Pose]) -> dict:
     """
     P = np.array([p.position for p in poses], float)
     Q = np.array([p.quaternion for p in poses], float)
-    Q = Q * np.where((Q @ Q[0]) < 0, -1.0, 1.0)[:, None]
-    mean = Pose.of(P.mean(axis=0), Q.mean(axis=0))
+    mean = Pose.of(*mean_pose(P, Q))
     dots = np.clip(np.abs(Q @ np.asarray(mean.quaternion)), 0.0, 1.0)
     return {"mean": mean.to_dict(), "position_m": round(float(np.linalg.norm(P - P.mean(axis=0), axis=1).max()), 6),
             "angle_deg": round(float(np.degrees(2 * np.arccos(dots)).max()), 4), "samples": len(poses)}

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...reasoner.geometry import mean_pose
 from ..poses import compose, inverse, minjerk, slerp
 
 __all__ = ["Aim", "correction", "aim_weight", "aimed_pose", "Aiming"]
@@ -140,9 +141,5 @@ class Aiming:
 
 
 def _mean_pose(poses) -> Pose:
-    """The mean of nearby poses: mean position, normalised mean of sign-aligned quaternions."""
-    p = np.mean([np.asarray(x[0], float) for x in poses], axis=0)
-    q0 = np.asarray(poses[0][1], float)
-    qs = [np.asarray(x[1], float) for x in poses]
-    q = np.sum([x if x @ q0 >= 0 else -x for x in qs], axis=0)
-    return p, q / np.linalg.norm(q)
+    """The mean of the poses seen (:func:`~vrdemo.reasoner.geometry.mean_pose`)."""
+    return mean_pose([p for p, _ in poses], [q for _, q in poses])
