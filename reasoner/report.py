@@ -29,7 +29,7 @@ def report_lines(res) -> list[str]:
     if derived:
         lines.append(f"  {derived} join{'' if derived == 1 else 's'} derived from the connector mechanism: "
                      "the recording has no snap events")
-    withdrawn = getattr(res, "withdrawn", ())
+    withdrawn = res.withdrawn
     if withdrawn:
         first = next((s for s in res.snaps if not s.get("derived")), None)
         when = f" at t = {first['t']:.3f} s" if first else ""
@@ -73,7 +73,7 @@ def segments_document(res, path) -> dict:
             "skipped": [{"line": s.line, "reason": s.reason} for s in res.report.skipped],
             "truncated": res.report.truncated,
             "segments": segments_to_dicts(res.segments), "snaps": res.snaps,
-            "withdrawn_snaps": list(getattr(res, "withdrawn", ()))}
+            "withdrawn_snaps": list(res.withdrawn)}
 
 
 def write_json(path, obj) -> None:
