@@ -40,7 +40,7 @@ FEATURES = {
 REQUIRED_THRESHOLDS = (
     "speed_window", "speed_on", "speed_off", "angular_on", "angular_off",
     "acted_on_radius", "approach_speed", "approach_heading", "acted_on_hold", "recede_speed", "grasp_radius",
-    "alpha", "epsilon_d", "epsilon_cos", "contact_margin", "onset_floor", "onset_max_back", "settle_floor",
+    "alpha", "facing_cos", "epsilon_d", "epsilon_cos", "contact_margin", "onset_floor", "onset_max_back", "settle_floor",
     "rest_shift", "rest_lever",
 )
 

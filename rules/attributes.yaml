@@ -37,6 +37,11 @@ thresholds:
   grasp_radius: 0.10      # m from the hand (its tracked point) to the object's box
   # ObjectDistance (table 3): close when the held objects are nearer than alpha.
   alpha: 0.10             # m, between the nearest connectors (object centres when there are none)
+  # ... of the connector pairs that face each other: d_forward (equation 2's
+  # first term) below this. 1.0 is forward axes less than 90 degrees apart. A
+  # rod lifted beside a node swings its far end past the node's free holes,
+  # pointing across or away from them: near, but not coming together.
+  facing_cos: 1.0
   # Connect-flag (equations 1 and 2), when a recording has no `connectable` field.
   # The shipped parts' holes are 12 mm deep (a node's and the plate's connector
   # sits 12 mm inside its box), so a pin that only rests on the mate, or is
@@ -80,7 +85,10 @@ attributes:
   - name: ObjectDistance
     scope: [both]
     values: [far, close]
-    computed: distance between the two held objects below alpha
+    computed: >-
+      the distance between the two held objects' nearest connectors that face
+      each other (d_forward below facing_cos) is below alpha; far when no pair
+      faces; the objects' centres when an assembly has no connectors
   - name: CollideFlag
     scope: [both]
     values: ["True", "False"]

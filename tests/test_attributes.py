@@ -1,9 +1,10 @@
 import numpy as np
 import pytest
 
-from builders import chunk_from_arrays, header_record, split_chunk, yaw_quat
+from builders import NODE, ROD, chunk_from_arrays, header_record, split_chunk, yaw_quat
 from vrdemo.reasoner.attributes import (StreamingAttributes, compute_attributes, frame_inputs,
                                         stack_frames)
+from vrdemo.reasoner.geometry import quat_rotate
 from vrdemo.reasoner.rules import load_rules
 
 TH = load_rules().thresholds
@@ -257,3 +258,40 @@ def test_derived_collide_flag_is_boxes_nearer_than_contact_margin(gap, touch):
     hp[:, 0], hp[:, 1] = op[:, 0], node + [0.0, 0.03, 0.0]
     a = batch(scene(n, hp, grip=np.ones((n, 2), int), obj_pos=op, held=[(1, 0)] * n))
     assert a["both_valid"].all() and (a["collide"] == touch).all()
+
+
+@pytest.mark.parametrize("rod_quat,ends,want", [
+    ([0, 0, 0, 1.0], "ab", 0.06),         # end a faces the socket, 6 cm from it: close
+    ([1.0, 0, 0, 0], "ab", 0.306),        # end a 6 cm away but pointing away: end b counts
+    ([1.0, 0, 0, 0], "a", np.nan),        # a rod with end a only: no pair faces, far
+])
+def test_object_distance_is_between_connectors_that_face_each_other(rod_quat, ends, want):
+    # a rod end that swings past a free hole, pointing across or away from it, is not
+    # near it in table 3's sense: only connector pairs whose forward axes are less than
+    # 90 degrees apart (d_forward < facing_cos) are measured
+    assert TH["facing_cos"] == pytest.approx(1.0)
+    n = 30
+    node = np.array([0.4, 0.0, 1.0])
+    socket = node + [0, 0, -0.025]                   # node_1.c0, forward +z with the node flipped
+    q = np.asarray(rod_quat, float)
+    end_a = quat_rotate(q, np.array([0, 0, 0.15]))
+    op = np.zeros((n, 2, 3))
+    op[:, 1] = node
+    op[:, 0] = socket + [0.06, 0, 0] - end_a
+    oq = np.tile([0, 0, 0, 1.0], (n, 2, 1))
+    oq[:, 0] = q
+    oq[:, 1] = [0, 1.0, 0, 0]
+    hp = np.zeros((n, 2, 3))
+    hp[:, 0], hp[:, 1] = node + [0.0, 0.03, 0.0], op[:, 0]
+    c = scene(n, hp, grip=np.ones((n, 2), int), obj_pos=op, obj_quat=oq, held=[(1, 0)] * n)
+    rod = dict(ROD, connectors=[k for k in ROD["connectors"] if k["id"] in ends])
+    header = header_record(objects=(rod, NODE))
+    a, s = batch(c, header=header), streaming(c, header=header)
+    assert a["both_valid"].all()
+    if np.isnan(want):
+        assert np.isnan(a["distance"]).all()
+    else:
+        assert np.allclose(a["distance"], want, atol=1e-3)
+    assert (a["close"] == (want < TH["alpha"])).all()
+    for k in a:
+        assert np.array_equal(a[k], s[k], equal_nan=True), k

@@ -136,24 +136,32 @@ def _centre_distance(world, a, b):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _forward_distance(world, a, b):
+    """Equation 2's d_forward of connectors a and b: 1 - cos of the angle between their forward axes."""
+    return 1.0 - (world[a, 1, 0] * world[b, 1, 0] + world[a, 1, 1] * world[b, 1, 1]
+                  + world[a, 1, 2] * world[b, 1, 2])
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _aligned(world, a, b, eps_cos):
     """Equation 2 for connectors a and b: d_forward + d_up below ``eps_cos`` (unit axes)."""
-    fd = 1.0 - (world[a, 1, 0] * world[b, 1, 0] + world[a, 1, 1] * world[b, 1, 1]
-                + world[a, 1, 2] * world[b, 1, 2])
+    fd = _forward_distance(world, a, b)
     ud = 1.0 - (world[a, 2, 0] * world[b, 2, 0] + world[a, 2, 1] * world[b, 2, 1]
                 + world[a, 2, 2] * world[b, 2, 2])
     return fd + ud < eps_cos
 
 
 @njit(cache=True, error_model="numpy")
-def pair_geometry(obj_pos, axes, conn_obj, conn_local, side, eps_d, eps_cos, distance, connect):
-    """Nearest connector distance and Connect-flag between two sub-assemblies.
+def pair_geometry(obj_pos, axes, conn_obj, conn_local, side, eps_d, eps_cos, facing, distance, connect):
+    """ObjectDistance's distance and the Connect-flag between two sub-assemblies.
 
     obj_pos (F, O, 3), axes (F, O, 3, 3); connector c belongs to object
     ``conn_obj[c]``, has local position, forward and up ``conn_local[c]``
     (3, 3) and is on ``side[c]`` (0: the left hand's assembly, 1: the right's).
-    Fills distance (F,) and connect (F,): some cross pair within ``eps_d`` whose
-    cosine distances of forward and up (equation 2) add up to under ``eps_cos``.
+    Fills distance (F,): that of the nearest cross pair of connectors that face
+    each other (d_forward below ``facing``), NaN when no pair does; and
+    connect (F,): some cross pair within ``eps_d`` whose cosine distances of
+    forward and up (equation 2) add up to under ``eps_cos``.
     """
     F = obj_pos.shape[0]
     C = conn_obj.shape[0]
@@ -169,11 +177,11 @@ def pair_geometry(obj_pos, axes, conn_obj, conn_local, side, eps_d, eps_cos, dis
                 if side[b] != 1:
                     continue
                 d = _centre_distance(world, a, b)
-                if d < best:
+                if d < best and _forward_distance(world, a, b) < facing:
                     best = d
                 if d < eps_d and _aligned(world, a, b, eps_cos):
                     hit = True
-        distance[f] = best
+        distance[f] = best if best < math.inf else math.nan
         connect[f] = hit
 
 

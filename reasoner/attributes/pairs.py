@@ -4,8 +4,10 @@ They are defined where both hands hold parts of different sub-assemblies.
 :meth:`PairStage.fill` is the one definition, for any number of frames whose
 hands hold the same pair: the streaming form calls it on one frame, the
 batch form on the frames of a chunk grouped by pair (:meth:`PairStage.fill_rows`).
-The distance is the nearest connector pair's (or the held objects' centres'
-where an assembly has no connector); Connect is some connector pair aligned
+The distance is that of the nearest connector pair that faces each other
+(forward axes less than 90 degrees apart with ``facing_cos`` 1; NaN, so far,
+when no pair does), or the held objects' centres' where an assembly has no
+connector; Connect is some connector pair aligned
 (equation 2), unless the recording gives ``connectable``; Collide is two
 boxes overlapping, unless it gives ``contacts``.
 """
@@ -79,7 +81,7 @@ class PairStage:
         conns = geo.pair_connectors(ma, mb)
         if conns is not None:
             kernels.pair_geometry(obj_pos, axes, conns[0], conns[1], conns[2], th["epsilon_d"],
-                                  th["epsilon_cos"], distance, connect)
+                                  th["epsilon_cos"], th["facing_cos"], distance, connect)
         else:
             kernels.pair_distance(obj_pos, ha, hb, distance, connect)
         if None in contacts:

@@ -196,7 +196,7 @@ def _warm_up():
                 mi.copy(), np.zeros(H, np.int64), mi.copy(), mi.copy(), np.zeros(H, np.bool_), np.zeros(10))
     pair_geometry(np.zeros((1, 2, 3)), object_axes(np.repeat(q, 2, 0))[None],
                   np.array([0, 1], np.int64), np.zeros((2, 3, 3)), np.array([0, 1], np.int64),
-                  0.1, 0.1, np.empty(1), np.empty(1, np.bool_))
+                  0.1, 0.1, 1.0, np.empty(1), np.empty(1, np.bool_))
     pair_distance(np.zeros((1, 2, 3)), 0, 1, np.empty(1), np.empty(1, np.bool_))
     nearest_connectable(np.zeros((2, 3)), object_axes(np.repeat(q, 2, 0)), np.array([0, 1], np.int64),
                         np.zeros((2, 3, 3)), np.array([True, False]), 0.1, 0.1, np.empty(2, np.int64))
