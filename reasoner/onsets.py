@@ -45,6 +45,17 @@ its speed keeps falling and stays above ``settle_floor``, and takes the movement
 attributes as a relabelled onset does (the objects of the frame before). This
 looks at no future frame at all.
 
+A frame the tree leaves unknown (no definition covers it) may be so only
+because the hand is not Moving yet, or no longer: a hand that holds a part
+and heads for another slower than ``speed_on`` acts on it (ObjectActedOn)
+while NotMove, and no activity is defined for that combination. Such a frame
+stands for the still activity on either side of a movement when it holds and
+grips as the movement's definition says (:func:`_fits`): the unknown frames
+whose speed rises into a PutSomethingSomewhere are its onset, and those
+whose speed falls after it are its end. The walk back stays within the run
+of frames it starts in, as it does from a still activity: from an unknown
+run it does not go on into the Take before it.
+
 This needs no future beyond the onset itself, and a frame is final once
 ``max_back`` frames follow it. The stage is one step of one frame
 (:func:`onset_step`); :class:`OnsetRefiner` runs it over the frames it is
@@ -80,6 +91,7 @@ __all__ = ["HAND_FIELDS", "onset_pairs", "onset_takes", "onset_step", "onset_run
 HAND_FIELDS = tuple(zip(FEATURES["hand"], ("moving", "in_hand", "acted_on", "closed")))
 _OBJECT_ROWS = tuple(k for k, (_, f) in enumerate(HAND_FIELDS) if f in ("in_hand", "acted_on"))
 _MOVING_ROW = [f for _, f in HAND_FIELDS].index("moving")
+_HANDSTATE_ROW = [f for _, f in HAND_FIELDS].index("closed")
 
 
 def hand_attributes(a: Attributes) -> np.ndarray:
@@ -138,16 +150,19 @@ def onset_step(codes, speed, attrs, i, prev, match, take, floor, settle, max_bac
     """Frame ``i`` of every hand: if it sets off a movement, relabel the frames before it;
     if it is the first still frame after a movement whose speed still falls, it is the movement's.
 
-    ``codes[j][h]`` activity indices, ``speed[j][h]`` and ``attrs[j][r][h]``
-    (rows :data:`HAND_FIELDS`) of frame j, hand h: frame ``i`` and the frames
-    before it are changed in place. ``prev[h]`` is each hand's activity at frame
-    ``i - 1`` as labelled (-1: none) and is left at frame ``i``'s;
-    ``match[x][y]``: still activity x can set off into moving activity y;
-    ``take[y][r]``: what a frame relabelled y takes (:func:`onset_takes`; -1
-    nothing, 0 or 1 the value, an object row's 1 the object of frame ``i``
-    unless the frame acts on or holds one already); a movement keeps a still
-    frame while its speed falls and is above ``settle``. Walks back at most
-    ``max_back`` frames, which must be in ``codes`` (or be all there are).
+    ``codes[j][h]`` activity indices (-1: unknown, no definition covers the
+    frame), ``speed[j][h]`` and ``attrs[j][r][h]`` (rows :data:`HAND_FIELDS`)
+    of frame j, hand h: frame ``i`` and the frames before it are changed in
+    place. ``prev[h]`` is each hand's activity at frame ``i - 1`` as labelled
+    and is left at frame ``i``'s; ``match[x][y]``: still activity x can set off
+    into moving activity y; ``take[y][r]``: what a frame relabelled y takes
+    (:func:`onset_takes`; -1 nothing, 0 or 1 the value, an object row's 1 the
+    object of frame ``i`` unless the frame acts on or holds one already); a
+    movement keeps a still frame while its speed falls and is above
+    ``settle``. A frame left unknown that holds and grips as the movement
+    does (:func:`_fits`) counts as one of its still activities: it is unknown
+    only because the hand was not yet, or no longer, Moving. Walks back at
+    most ``max_back`` frames, which must be in ``codes`` (or be all there are).
     Plain Python on lists for one frame; compiled by numba (``onset_run``)
     for the frames of a chunk, in arrays. In plain Python a frame's
     ``attrs[j]`` may be a tuple of tuples (the rows as the attribute stage
@@ -159,21 +174,49 @@ def onset_step(codes, speed, attrs, i, prev, match, take, floor, settle, max_bac
         y = codes[i][h]
         x = prev[h]
         prev[h] = y
-        if x == y or not (0 <= x < C and 0 <= y < C):
+        if x == y or not (-1 <= x < C and -1 <= y < C):
             continue
-        if match[y][x] and i >= 1 and settle < speed[i][h] < speed[i - 1][h]:
+        if (i >= 1 and x >= 0 and settle < speed[i][h] < speed[i - 1][h]
+                and (match[y][x] if y >= 0 else _fits(attrs, i, h, take[x], match, x))):
             # movement x comes to rest in still activity y: while its speed still falls, frame i is x's
             codes[i][h] = x
             _writable(attrs, i)
             _take(attrs, i, i - 1, h, take[x])
             prev[h] = x
-        elif match[x][y]:
+        elif y >= 0 and (match[x][y] if x >= 0 else _fits(attrs, i - 1, h, take[y], match, y)):
             j = i - 1
-            while j >= lim and codes[j][h] == x and speed[j][h] > floor and speed[j][h] < speed[j + 1][h]:
+            while (j >= lim and codes[j][h] == x and speed[j][h] > floor and speed[j][h] < speed[j + 1][h]
+                   and (x >= 0 or _fits(attrs, j, h, take[y], match, y))):
                 codes[j][h] = y
                 _writable(attrs, j)
                 _take(attrs, j, i, h, take[y])
                 j -= 1
+
+
+def _fits(attrs, j, h, take, match, y):
+    """Whether an unknown frame ``j`` of hand ``h`` could be movement ``y``'s, but for Moving.
+
+    ``y`` must be a movement (some still activity sets off into it), and the
+    frame must hold and grip as ``take`` (``y``'s row of :func:`onset_takes`)
+    says: the hand neither grasped nor let go.
+    """
+    if j < 0:
+        return False
+    moving = False
+    for s in range(len(match)):
+        if match[s][y]:
+            moving = True
+    if not moving:
+        return False
+    held, grip = take[_OBJECT_ROWS[0]], take[_HANDSTATE_ROW]
+    if held >= 0 and (attrs[j][_OBJECT_ROWS[0]][h] >= 0) != (held == 1):
+        return False
+    return grip < 0 or attrs[j][_HANDSTATE_ROW][h] == grip
+
+
+@overload(_fits)
+def _fits_compiled(attrs, j, h, take, match, y):
+    return _fits
 
 
 def _take(attrs, j, src, h, take):

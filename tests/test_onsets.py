@@ -19,10 +19,13 @@ def reference(codes, speed, attrs, pairs, takes, floor, max_back, settle=None):
     Walk back from each onset; and a still frame after a movement whose speed
     still falls is the movement's. ``attrs`` (n, 4): a relabelled frame takes
     ``takes[y]`` (-1 nothing; an object row's 1 the object of the onset frame,
-    or of the frame before a settling one, unless it has one).
+    or of the frame before a settling one, unless it has one). An unknown
+    frame (-1) that holds and grips as the movement's take says stands for one
+    of its still activities.
     """
     out, att = codes.copy(), attrs.copy()
     settle = floor if settle is None else settle
+    moving = {m for ms in pairs.values() for m in ms}
 
     def take(j, y, src):
         for r, v in enumerate(takes.get(y, (1, -1, -1, -1))):
@@ -34,19 +37,26 @@ def reference(codes, speed, attrs, pairs, takes, floor, max_back, settle=None):
             elif v >= 0:
                 att[j, r] = v
 
+    def still_of(c, j, y):
+        if c == -1:
+            held, grip = takes.get(y, (1, -1, -1, -1))[1], takes.get(y, (1, -1, -1, -1))[3]
+            return (y in moving and (held < 0 or (att[j, 1] >= 0) == (held == 1))
+                    and (grip < 0 or att[j, 3] == grip))
+        return y in pairs.get(c, ())
+
     prev = -1
     for k in range(len(out)):
         x, y = prev, int(codes[k])
         prev = y
         if x == y:
             continue
-        if x in pairs.get(y, ()) and k >= 1 and settle < speed[k] < speed[k - 1]:
+        if x >= 0 and still_of(y, k, x) and k >= 1 and settle < speed[k] < speed[k - 1]:
             out[k] = x
             take(k, x, att[k - 1].copy())
             prev = x
-        elif y in pairs.get(x, ()):
+        elif y >= 0 and k >= 1 and still_of(x, k - 1, y):
             j = k - 1
-            while j >= max(0, k - max_back) and out[j] == x and floor < speed[j] < speed[j + 1]:
+            while j >= max(0, k - max_back) and out[j] == x and still_of(x, j, y) and floor < speed[j] < speed[j + 1]:
                 out[j] = y
                 take(j, y, attrs[k])
                 j -= 1
@@ -55,7 +65,7 @@ def reference(codes, speed, attrs, pairs, takes, floor, max_back, settle=None):
 
 def sample(n, rng):
     """Runs of still and moving activities, speeds that rise and fall, attributes of each run."""
-    codes = np.repeat(rng.integers(0, 5, n // 4 + 1), rng.integers(1, 9, n // 4 + 1))[:n]
+    codes = np.repeat(rng.integers(-1, 5, n // 4 + 1), rng.integers(1, 9, n // 4 + 1))[:n]
     codes = np.concatenate([codes, np.zeros(max(0, n - len(codes)), int)])
     speed = np.abs(np.cumsum(rng.normal(0, 0.01, n))) + rng.uniform(0, 0.004, n)
     attrs = np.stack([rng.integers(0, 2, n), rng.integers(-1, 4, n), rng.integers(-1, 4, n),
@@ -67,14 +77,15 @@ def sample(n, rng):
 @pytest.mark.parametrize("max_back", [0, 1, 4, 9])
 def test_chunks_and_frames_give_the_plain_rule(max_back):
     rng = np.random.default_rng(5)
-    codes, speed, attrs = sample(600, rng)
+    codes, speed, attrs = sample(1200, rng)
     plain = [reference(codes[:, h], speed[:, h], attrs[:, :, h], PAIRS, TAKES, 0.005, max_back, 0.008)
              for h in range(2)]
     want, want_a = np.stack([p[0] for p in plain], 1), np.stack([p[1] for p in plain], 2)
     assert (want != codes).any() or max_back == 0      # some onsets are moved
     assert (want_a != attrs).any() or max_back == 0    # and their attributes rewritten
     settled = np.isin(codes, list(PAIRS)) & ~np.isin(want, list(PAIRS))
-    assert settled.sum() > 20                          # still frames after a movement are the movement's
+    assert settled.sum() > 15                          # still frames after a movement are the movement's
+    assert ((codes == -1) & (want >= 0)).sum() >= 8    # and so are unknown frames that hold and grip as it does
     got = refine_onsets(codes, speed, attrs, PAIRS, TAKES, 0.005, max_back, 0.008)
     assert np.array_equal(got[0], want) and np.array_equal(got[1], want_a)
     # chunks of random sizes
@@ -205,3 +216,38 @@ def test_a_movement_keeps_its_last_frames_while_its_speed_falls():
     assert c[:, 0].tolist() == [1, 1, 1, 1, 1, 1, 0, 0]   # frame 6 is faster than 5: the rest has begun
     assert a[:, 0, 0].tolist() == [1, 1, 1, 1, 1, 1, 0, 0]    # those frames move, as the movement's definition says
     assert (a[:, 1, 0] == 5).all()
+
+
+def test_frames_unknown_only_for_not_moving_yet_are_the_movements():
+    # a hand holding object 5 sets off towards object 9: its speed rises through frames 1..5,
+    # but it is NotMove there, and acting on 9 while holding 5 (NotMove, Something, Something,
+    # Close) is defined by no activity: unknown (-1). The movement is PutSomethingSomewhere from
+    # frame 6, and at its end the hand slows down, still acting on 9: unknown again.
+    rules = load_rules()
+    classes = load_model(None, rules).classes
+    take, put = classes.index("Take"), classes.index("PutSomethingSomewhere")
+    codes = np.array([take] * 2 + [-1] * 4 + [put] * 3 + [-1] * 3 + [take] * 2)[:, None]
+    speed = np.array([0.003, 0.006, 0.012, 0.02, 0.028, 0.036, 0.05, 0.06, 0.05,
+                      0.03, 0.018, 0.02, 0.01, 0.004])[:, None]
+    attrs = np.tile([0, 5, 9, 1], (14, 1))
+    attrs[:2, 2] = attrs[12:, 2] = -1                     # acting on nothing while it holds still
+    attrs[6:9, 0] = 1                                     # Moving in the movement
+    c, a = refine_onsets(codes, speed, attrs[:, :, None].astype(np.int64), onset_pairs(rules, classes),
+                         onset_takes(rules, classes), 0.005, 10, 0.015)
+    # back from frame 6 over the unknown frames whose speed rises (not into the Take before
+    # them); forward from the movement while the speed falls and stays over settle_floor (to 10)
+    assert c[:, 0].tolist() == [take] * 2 + [put] * 9 + [-1, take, take]
+    assert (a[2:11, 0, 0] == 1).all() and (a[:, 1, 0] == 5).all()   # they move, holding 5
+    assert a[11, 0, 0] == 0                                # frame 11 is faster than 10: left as it was
+
+
+def test_an_unknown_frame_that_holds_nothing_is_not_a_carrys():
+    # a closed empty hand acting on 9 (unknown) cannot be the onset of carrying object 5
+    rules = load_rules()
+    classes = load_model(None, rules).classes
+    put = classes.index("PutSomethingSomewhere")
+    codes = np.array([-1, -1, put, put])[:, None]
+    attrs = np.array([[0, -1, 9, 1], [0, -1, 9, 1], [1, 5, -1, 1], [1, 5, -1, 1]], np.int64)[:, :, None]
+    c, _ = refine_onsets(codes, np.array([0.01, 0.02, 0.05, 0.06])[:, None], attrs,
+                         onset_pairs(rules, classes), onset_takes(rules, classes), 0.005, 10)
+    assert c[:, 0].tolist() == [-1, -1, put, put]
