@@ -443,3 +443,31 @@ def test_no_activity_is_scored_with_the_frames_left_out_and_table_5_is_averaged(
     assert d["no_activity"]["false_activities"] == 1 and d["no_activity"]["frames"] == 3
     assert d["macro"] == {"precision": pytest.approx(75.0), "recall": pytest.approx(75.0),
                           "classes": ["Reach", "Take"]}
+
+
+def test_an_activity_on_hand_and_two_hand_channels_is_also_scored_on_each():
+    # Idle is a hand activity and a two-hand one (tables 2 and 4): the pooled row hides a
+    # two-hand Idle that is often wrong, so each kind of channel gets its own row too
+    truth = {"left": ["Idle", "Idle", "Take", "Take"], "right": ["Idle", "Idle", "Idle", "Take"],
+             "both": [None, None, None, "Idle"]}
+    pred = {"left": ["Idle", "Idle", "Take", "Take"], "right": ["Idle", "Idle", "Idle", "Idle"],
+            "both": [None, "Idle", "Idle", "Idle"]}
+    r = evaluate_channels(truth, pred)
+    kinds = {(k.activity, k.channel): k for k in r.by_kind}
+    assert set(kinds) == {("Idle", "hand"), ("Idle", "both")}          # Take is on hands only
+    hand, both = kinds[("Idle", "hand")], kinds[("Idle", "both")]
+    assert (hand.precision, hand.recall, hand.support) == (pytest.approx(5 / 6), 1.0, 5)
+    assert (both.precision, both.recall, both.support) == (pytest.approx(1 / 3), 1.0, 1)
+    pooled = r.confusion.per_class()["Idle"]
+    assert pooled.precision == pytest.approx(6 / 9) and pooled.support == 6
+    section = r.to_text().split("Each kind of channel on its own", 1)[1].split("\n\n", 1)[0]
+    rows = {tuple(ln.split()[:2]): ln.split()[2:] for ln in section.splitlines()[2:]}
+    assert set(rows) == {("Idle", "hand"), ("Idle", "both")}
+    assert rows[("Idle", "both")] == ["33.3", "100.0", "50.0", "1"]
+    assert rows[("Idle", "hand")] == ["83.3", "100.0", "90.9", "5"]
+    d = json.loads(json.dumps(r.to_dict()))
+    assert d["by_kind"] == [
+        {"activity": "Idle", "channel": "hand", "precision": pytest.approx(5 / 6), "recall": 1.0,
+         "f1": pytest.approx(10 / 11), "support": 5},
+        {"activity": "Idle", "channel": "both", "precision": pytest.approx(1 / 3), "recall": 1.0,
+         "f1": pytest.approx(0.5), "support": 1}]

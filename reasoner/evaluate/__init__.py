@@ -14,7 +14,9 @@ Frame labels are sequences with one entry per frame: an activity name
   lie from the truth's (:func:`boundary_scores`), and issue 10's bar of
   3 frames at the median (:func:`boundary_verdict`);
 * :mod:`.report`: :func:`evaluate_channels`, which combines the hand
-  channels ("left", "right", "both") into a :class:`Report`;
+  channels ("left", "right", "both") into a :class:`Report` (an activity
+  on hand and two-hand channels, Idle, also scored on each kind:
+  :class:`KindScores`);
 * :mod:`.recordings`: :func:`evaluate_recordings`, which reasons over
   several recordings and scores them together.
 
@@ -26,7 +28,8 @@ from .boundaries import (BOUNDARY_BAR, BOUNDARY_WINDOW, BoundaryScores, boundari
 from .confusion import ClassScores, Confusion, confusion
 from .labels import NONE_NAME, display_name, order_labels, packaged_rules
 from .recordings import Evaluation, EvaluationError, evaluate_recordings, merge_channels
-from .report import CHANNELS, OVERLAPS, TABLE_5, NoActivityScores, Report, SegmentScores, evaluate_channels
+from .report import (CHANNELS, OVERLAPS, TABLE_5, KindScores, NoActivityScores, Report, SegmentScores,
+                     evaluate_channels)
 from .segments_metrics import edit_score, f1_at_overlap, f1_counts, f1_percent, segments_of
 
 __all__ = [
@@ -34,7 +37,7 @@ __all__ = [
     "order_labels", "display_name",
     "Confusion", "ClassScores", "confusion",
     "segments_of", "edit_score", "f1_counts", "f1_percent", "f1_at_overlap",
-    "SegmentScores", "NoActivityScores", "Report", "evaluate_channels",
+    "SegmentScores", "NoActivityScores", "KindScores", "Report", "evaluate_channels",
     "BOUNDARY_WINDOW", "BOUNDARY_BAR", "channel_kind", "boundaries_of", "boundary_offsets",
     "BoundaryScores", "boundary_scores", "boundary_verdict",
     "Evaluation", "EvaluationError", "merge_channels", "evaluate_recordings",

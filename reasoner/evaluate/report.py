@@ -15,12 +15,14 @@ from typing import Mapping, NamedTuple, Sequence
 import numpy as np
 
 from ..rules import Rules
-from .boundaries import BOUNDARY_BAR, BOUNDARY_WINDOW, BoundaryScores, boundary_scores, boundary_verdict
+from .boundaries import (BOUNDARY_BAR, BOUNDARY_WINDOW, BoundaryScores, boundary_scores, boundary_verdict,
+                         channel_kind)
 from .confusion import Confusion, confusion
 from .labels import display_name, packaged_rules, text_table
 from .segments_metrics import edit_score, f1_counts, f1_percent, segments_of
 
-__all__ = ["CHANNELS", "OVERLAPS", "TABLE_5", "SegmentScores", "NoActivityScores", "Report", "evaluate_channels"]
+__all__ = ["CHANNELS", "OVERLAPS", "TABLE_5", "SegmentScores", "NoActivityScores", "KindScores", "Report",
+           "evaluate_channels"]
 
 #: The channels, in report order; other channel names follow alphabetically.
 CHANNELS: tuple[str, ...] = ("left", "right", "both")
@@ -73,6 +75,17 @@ class NoActivityScores(NamedTuple):
     missed: int
 
 
+class KindScores(NamedTuple):
+    """Frame-level scores (0-1) of one activity on one kind of channel (see
+    :func:`~.boundaries.channel_kind`): ``support`` its true frames there."""
+    activity: str
+    channel: str
+    precision: float
+    recall: float
+    f1: float
+    support: int
+
+
 @dataclass(frozen=True)
 class Report:
     """Scores of one recording over its channels (see :func:`evaluate_channels`).
@@ -99,6 +112,10 @@ class Report:
         Per activity and channel kind ("hand", "both"), in the rules'
         report order: how far the predicted starts and ends lie from the
         truth's (:func:`~.boundaries.boundary_scores`, per recording, pooled).
+    by_kind : tuple of KindScores
+        For each activity that occurs on more than one kind of channel (Idle:
+        a hand's, and the two hands'), its scores on each kind on its own;
+        the confusion pools them.
     """
     confusion: Confusion
     frames: dict
@@ -108,6 +125,7 @@ class Report:
     notes: list = field(default_factory=list)
     order: tuple = TABLE_5
     boundaries: tuple = ()
+    by_kind: tuple = ()
 
     def boundary_verdict(self) -> tuple[bool, list[str]]:
         """Issue 10's bar: ``(met, failing)``, every activity's median absolute
@@ -169,6 +187,14 @@ class Report:
                    f"frames left out): {na.false_activities} frames whose truth names none were "
                    f"labelled an activity, {na.missed} frames of an activity were labelled none")
         out.append("")
+        if self.by_kind:
+            out.append("Each kind of channel on its own, for the activities on more than one "
+                       "(hand: left and right; both: the two hands together)")
+            out += text_table(["Activity", "Channel", "Precision %", "Recall %", "F1 %", "Frames"],
+                              [[display_name(k.activity), k.channel, f"{k.precision * 100:.1f}",
+                                f"{k.recall * 100:.1f}", f"{k.f1 * 100:.1f}", str(k.support)]
+                               for k in self.by_kind], left=2)
+            out.append("")
 
         def srow(name, s):
             edit = "-" if s.edit is None else f"{s.edit:.1f}"
@@ -226,6 +252,7 @@ class Report:
             "macro": dict(zip(("precision", "recall", "classes"),
                               (lambda p, r, c: (p, r, list(c)))(*self.macro()))),
             "boundaries": [b.to_dict() for b in self.boundaries],
+            "by_kind": [k._asdict() for k in self.by_kind],
             "boundary_bar": dict(zip(("frames", "window", "met", "failing"),
                                      (BOUNDARY_BAR, self.boundaries[0].window if self.boundaries
                                       else BOUNDARY_WINDOW, *self.boundary_verdict()))),
@@ -352,6 +379,36 @@ def evaluate_channels(truth: Mapping[str, Sequence[str | None]],
 
     overall = _summed(list(segs.values()), no_edit=None)
     order = (packaged_rules() if rules is None else rules).report_order
-    return Report(confusion(all_t, all_p, labels, rules=rules),
-                  frames, left_out, segs, overall, notes,
-                  boundaries=tuple(boundary_scores(parts, order, window)))
+    conf = confusion(all_t, all_p, labels, rules=rules)
+    return Report(conf, frames, left_out, segs, overall, notes,
+                  boundaries=tuple(boundary_scores(parts, order, window)),
+                  by_kind=_kind_scores(parts, [x for x in conf.labels if x is not None]))
+
+
+def _kind_scores(parts, labels) -> tuple:
+    """:class:`KindScores` of each label found on more than one kind of channel, kinds
+    in channel order ("hand" first); ``parts`` are (channel, truth, pred) triples."""
+    counts: dict = {}                            # (label, kind) -> [tp, fp, fn]
+    for ch, t, p in parts:
+        kind = channel_kind(ch)
+        for a, b in zip(t, p):
+            if a == b:
+                if a is not None:
+                    counts.setdefault((a, kind), [0, 0, 0])[0] += 1
+                continue
+            if b is not None:
+                counts.setdefault((b, kind), [0, 0, 0])[1] += 1
+            if a is not None:
+                counts.setdefault((a, kind), [0, 0, 0])[2] += 1
+    kinds = {"hand": 0, "both": 1}
+    out = []
+    for label in labels:
+        mine = sorted((k for x, k in counts if x == label), key=lambda k: (kinds.get(k, 2), k))
+        if len(mine) < 2:
+            continue
+        for kind in mine:
+            tp, fp, fn = counts[(label, kind)]
+            p = tp / (tp + fp) if tp + fp else 0.0
+            r = tp / (tp + fn) if tp + fn else 0.0
+            out.append(KindScores(label, kind, p, r, 2 * p * r / (p + r) if p + r else 0.0, tp + fn))
+    return tuple(out)
