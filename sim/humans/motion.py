@@ -8,16 +8,28 @@ import numpy as np
 
 from ..poses import minjerk, slerp
 
-__all__ = ["Segment", "lerp_motion", "sample_segments", "labels_at", "frame_times"]
+__all__ = ["Segment", "lerp_motion", "blend_motion", "sample_segments", "labels_at", "frame_times"]
 
 
 @dataclass
 class Segment:
-    """One stretch of a hand's timeline, ``[t0, t1)``, with the activity the script means."""
+    """One stretch of a hand's timeline, ``[t0, t1)``, with the activity the script means.
+
+    ``fn`` maps progress to poses: min-jerk shaped progress ``u`` (the time
+    fraction through :func:`~..poses.minjerk`), or the time fraction itself
+    when ``shaped`` is False (a motion that shapes its own profile,
+    :func:`blend_motion`).
+    """
     t0: float
     t1: float
     label: str
-    fn: Callable      # u (n,) -> (pos (n,3), quat (n,4)); u already min-jerk shaped
+    fn: Callable      # (n,) -> (pos (n,3), quat (n,4))
+    shaped: bool = True
+
+    def at(self, tau):
+        """Poses at time fractions ``tau`` (n,) of the segment."""
+        tau = np.asarray(tau, float)
+        return self.fn(minjerk(tau) if self.shaped else np.clip(tau, 0.0, 1.0))
 
 
 def lerp_motion(p0, q0, p1, q1) -> Callable:
@@ -27,6 +39,29 @@ def lerp_motion(p0, q0, p1, q1) -> Callable:
     def fn(u):
         """Poses at min-jerk shaped progress ``u`` (n,)."""
         return p0 + (p1 - p0) * u[:, None], slerp(q0, q1, u)
+    return fn
+
+
+def blend_motion(p0, q0, pv, p1, q1, d1: float, t2: float, d2: float) -> Callable:
+    """Two minimum-jerk movements, 0 -> ``pv`` (``d1`` s) and ``pv`` -> 1 (``d2`` s, from ``t2`` s
+    on), added up, as a ``Segment.fn`` of the time fraction (``shaped`` False) over ``t2 + d2`` s.
+
+    A person who lifts a part and carries it away does not stop at the top of
+    the lift: the second movement begins while the first is still under way
+    (with ``t2 < d1``), and the path cuts the corner at ``pv``. Superposed
+    minimum-jerk submovements are the usual model of such blended reaches
+    (Flash and Henis, J. Cogn. Neurosci. 3(3), 1991). The rotation is the
+    second movement's.
+    """
+    p0, q0, pv, p1, q1 = (np.asarray(a, float) for a in (p0, q0, pv, p1, q1))
+    total = t2 + d2
+
+    def fn(tau):
+        """Poses at time fractions ``tau`` (n,) of the blend."""
+        t = np.asarray(tau, float) * total
+        s1 = minjerk(t / d1)
+        s2 = minjerk((t - t2) / d2)
+        return p0 + (pv - p0) * s1[:, None] + (p1 - pv) * s2[:, None], slerp(q0, q1, s2)
     return fn
 
 
@@ -45,8 +80,7 @@ def sample_segments(segs, ts):
     for i in np.unique(idx):
         s = segs[i]
         sel = idx == i
-        u = minjerk((ts[sel] - s.t0) / max(s.t1 - s.t0, 1e-9))
-        p, q = s.fn(u)
+        p, q = s.at((ts[sel] - s.t0) / max(s.t1 - s.t0, 1e-9))
         pos[sel], quat[sel] = p, q
     return pos, quat
 

@@ -16,7 +16,7 @@ import math
 import numpy as np
 
 from ...reasoner.geometry import quat_multiply, quat_normalise, quat_rotate
-from ..poses import axis_angle, box_corners, compose, frame_quat, inverse, minjerk, obb_overlap, \
+from ..poses import axis_angle, box_corners, compose, frame_quat, inverse, obb_overlap, \
     relative, shortest_arc, yaw_quat
 from ..scene.snap import mated_pose
 from .aim import Aim
@@ -39,10 +39,13 @@ def join_step(plan: Plan, A: str, B: str, bring: str, onto: str):
     cx, cy = plan.spec[xo].connector(xc), plan.spec[yo].connector(yc)
     # 1. the holder takes (or already has) Y's sub-assembly and brings it to the meet pose
     _bring_to_meet(plan, A, B, yo, cy)
-    # 2. the other hand takes X from the table
+    # 2. the other hand takes X from the table; each hold of X (a re-grasp's too) is
+    # both hands holding their parts still
+    t_reach = plan.t[B]
     plan.reach_and_take(B, xo)
     plan.sync({A: "Take", B: "Take"})
-    _both(plan, _grasp_idle_start(plan, B), plan.t[B], "waiting")
+    for t0, t1 in _take_runs(plan, B, t_reach):
+        _both(plan, t0, t1, "waiting")
     path = _Insertion(plan, B, xo, yo, cx, cy)
     # 3. lift X to a ready pose, far from Y, roughly facing it; hold still
     t_watch = _lift_ready(plan, A, B, path)
@@ -137,14 +140,13 @@ class _Insertion:
 
 
 def _lift_ready(plan: Plan, A: str, B: str, path: _Insertion) -> float:
-    """Lift X and carry it to the ready pose, then hold still; returns when the hold begins."""
+    """Lift X and carry it to the ready pose in one movement, then hold still; returns when the hold begins."""
     rng = plan.rng
     th_r = path.th0 + float(rng.uniform(0.2, 0.5))
     ready = path.hand_of(0.17 + rng.uniform(0, 0.05), th_r, path.lat0 + np.array([0, 0, 0.05]))
     hp, hq = plan.pose[B]
     up = hp + np.array([0, 0, 0.10])
-    plan.move(B, up, hq, plan.dur(0.45), "PutSomethingSomewhere")
-    plan.move(B, *ready, plan.move_time(up, hq, *ready), "PutSomethingSomewhere")
+    plan.move_via(B, up, *ready, plan.dur(0.45), plan.move_time(up, hq, *ready), "PutSomethingSomewhere")
     plan.sync({A: "Take", B: "Take"})
     t_idle = plan.t[B]
     plan.hold(B, plan.dur(0.5), "Take")
@@ -202,7 +204,7 @@ def _homing_time(plan: Plan, B: str, path: _Insertion, reach: float) -> float:
     """
     seg = plan.segs[B][-1]
     tau = np.linspace(0.0, 1.0, 241)
-    hp, hq = seg.fn(minjerk(tau))
+    hp, hq = seg.at(tau)
     xrel = plan.offset[B][path.xo]
     cpos = np.asarray(path.Cx[0], float)
     for k in range(len(tau)):
@@ -239,13 +241,17 @@ def _fq(c):
     return frame_quat(c.forward, c.up)
 
 
-def _grasp_idle_start(plan, B):
-    """Start of the last Take run of hand B (after its final grip close)."""
-    segs = plan.segs[B]
-    i = len(segs) - 1
-    while i > 0 and segs[i - 1].label == "Take":
-        i -= 1
-    return segs[i].t0
+def _take_runs(plan, B, since):
+    """``(t0, t1)`` of each run of Take segments of hand B that starts at ``since`` or later."""
+    runs = []
+    for seg in plan.segs[B]:
+        if seg.t0 < since or seg.label != "Take":
+            continue
+        if runs and abs(runs[-1][1] - seg.t0) < 1e-12:
+            runs[-1][1] = seg.t1
+        else:
+            runs.append([seg.t0, seg.t1])
+    return [tuple(r) for r in runs]
 
 
 def _both(plan, t0, t1, phase):

@@ -12,7 +12,7 @@ import numpy as np
 from ...reasoner.geometry import quat_multiply, quat_normalise, quat_rotate
 from ..poses import angle_between, compose, relative, slerp, yaw_quat
 from ..scene import Scene
-from .motion import Segment, lerp_motion
+from .motion import Segment, blend_motion, lerp_motion
 from .persons import Person
 
 __all__ = ["Plan", "HANDS", "GRASP_HEIGHT"]
@@ -62,10 +62,11 @@ class Plan:
         for o, (op, oq) in self.offset[h].items():
             self.obj[o] = compose(hp, hq, op, oq)
 
-    def add(self, h, fn, dur, label, end_pose):
-        """Append a segment of ``dur`` seconds to hand ``h``'s timeline, ending at ``end_pose``."""
+    def add(self, h, fn, dur, label, end_pose, shaped=True):
+        """Append a segment of ``dur`` seconds to hand ``h``'s timeline, ending at ``end_pose``
+        (``fn`` and ``shaped`` as :class:`~.motion.Segment` takes them)."""
         t0 = self.t[h]
-        self.segs[h].append(Segment(t0, t0 + dur, label, fn))
+        self.segs[h].append(Segment(t0, t0 + dur, label, fn, shaped))
         self.t[h] = t0 + dur
         self.pose[h] = (np.asarray(end_pose[0], float), quat_normalise(np.asarray(end_pose[1], float)))
         self._follow(h)
@@ -81,6 +82,13 @@ class Plan:
         """Hand ``h`` moves to pose ``(p, q)`` in ``dur`` seconds."""
         p0, q0 = self.pose[h]
         self.add(h, lerp_motion(p0, q0, p, q), dur, label, (p, q))
+
+    def move_via(self, h, via, p, q, d1, d2, label):
+        """Hand ``h`` moves to ``via`` (``d1`` s) and on to pose ``(p, q)`` (``d2`` s) in one
+        movement: the second part sets off at 50 to 80 % of the first (drawn), without a stop."""
+        p0, q0 = self.pose[h]
+        t2 = d1 * float(self.rng.uniform(0.5, 0.8))
+        self.add(h, blend_motion(p0, q0, via, p, q, d1, t2, d2), t2 + d2, label, (p, q), shaped=False)
 
     def sync(self, labels: dict):
         """The hand that is behind waits for the other, labelled ``labels[hand]``."""
@@ -157,12 +165,12 @@ class Plan:
 
     def carry_to(self, h, delta_p, delta_q, pivot, label="PutSomethingSomewhere", lift=0.10):
         """Move the held assembly by the world rotation delta_q about ``pivot`` then to
-        ``pivot + delta_p``; first straight up by ``lift``."""
+        ``pivot + delta_p``; lifting it by ``lift`` first, in the same movement."""
         hp, hq = self.pose[h]
-        if lift > 0:
-            up = hp + np.array([0, 0, lift])
-            self.move(h, up, hq, self.dur(0.3 + 1.5 * lift), label)
-        hp, hq = self.pose[h]
+        up = hp + np.array([0, 0, lift])
         nq = quat_normalise(quat_multiply(delta_q, hq))
-        np_ = delta_p + quat_rotate(delta_q, hp - pivot)
-        self.move(h, np_, nq, self.move_time(hp, hq, np_, nq), label)
+        np_ = delta_p + quat_rotate(delta_q, up - pivot)
+        if lift > 0:
+            self.move_via(h, up, np_, nq, self.dur(0.3 + 1.5 * lift), self.move_time(up, hq, np_, nq), label)
+        else:
+            self.move(h, np_, nq, self.move_time(hp, hq, np_, nq), label)

@@ -36,8 +36,10 @@ works its part X onto the sub-assembly Y the other hand holds
 phase           label          from .. to (the script's own events)
 ==============  =============  ================================================
 waiting         ``Idle``       the bringing hand holds X still, far from Y:
-                               after grasping it on the table, after lifting
-                               it to the ready pose
+                               after each grasp of it on the table (a
+                               re-grasp grasps twice), after lifting it to
+                               the ready pose (lift and carry are one
+                               movement, without a stop)
 approaching     ``Approach``   the carry from the ready pose (17-22 cm out),
                                from when X comes within the person's aligning
                                reach of Y's connector (7-11 cm, drawn per

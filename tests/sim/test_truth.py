@@ -116,11 +116,45 @@ def test_both_labels_are_the_join_scripts_phases_in_order(scripted):
     A = demo.plan.other(B)
     seq = [r[0] for r in runs]
     joins = sum(1 for s in demo.scene.steps if s.kind == "join")
-    assert seq == ["Idle", "Idle", "Approach", "Revolve", "PinInHole"] * joins
+    # per join: a wait after each grasp of X (a re-grasp grasps twice), one at the ready pose,
+    # then the approach, the turn and the push
+    per_join = " ".join(seq).replace("Idle Approach", "Idle|Approach").split("PinInHole")[:-1]
+    assert len(per_join) == joins and seq[-1] == "PinInHole"
+    for j in per_join:
+        waits, rest = j.strip().split("|")
+        assert set(waits.split()) == {"Idle"} and len(waits.split()) >= 2
+        assert rest.split() == ["Approach", "Revolve"]
     assert set(seq) == set(BOTH_PHASES.values())
     for lab, i0, i1 in runs:      # only while both hands hold; the holder keeps still
         assert grip[A][i0:i1].all() and grip[B][i0:i1].all()
         assert _speed(pose[A], i0, i1).max() < 1e-6
+
+
+def test_both_hands_holding_their_parts_still_is_two_hand_idle_or_a_join(scripted):
+    # table 4's Idle is both hands holding parts still, far apart: every such hold of the
+    # script (a re-grasp's first hold too) is a two-hand phase
+    demo, t, truth, pose, grip = scripted
+    held = [k for k, x in enumerate(truth) if x["left"] == x["right"] == "Take"
+            and grip["left"][k] and grip["right"][k]]
+    assert held and all(truth[k]["both"] is not None for k in held)
+
+
+def test_a_lift_and_carry_to_the_ready_pose_is_one_movement(scripted):
+    # the hand that lifts X from the table to the ready pose never stops on the way
+    demo, t, truth, pose, grip = scripted
+    B, runs = _both_runs(demo, truth)
+    lab = [x[B] for x in truth]
+    lifts = 0
+    for k, (both, i0, i1) in enumerate(runs):
+        if both == "Idle" and runs[k + 1][0] == "Approach":       # the hold at the ready pose
+            j = i0
+            while lab[j - 1] == "PutSomethingSomewhere":
+                j -= 1
+            v = _speed(pose[B], j, i0)
+            n = len(v)
+            assert v[n // 10: n - n // 10].min() > 0.02               # m/s: no stop on the way
+            lifts += 1
+    assert lifts == sum(1 for s in demo.scene.steps if s.kind == "join")
 
 
 def test_idle_both_holds_still_approach_moves_in_to_where_the_turn_starts(scripted):
