@@ -41,7 +41,8 @@ The end of a movement is the mirror image: a minimum-jerk movement comes to
 rest as smoothly as it set off, and its last frames are slower than the
 thresholds. A frame recognised as the still activity after a movement (Take
 after a PutSomethingSomewhere, Idle after a Release) is the movement's while
-its speed keeps falling and stays above ``settle_floor``, and takes the movement's
+its speed keeps falling and stays above its floor (the movement's own
+``settle_floor`` in its definition, else the threshold's), and takes the movement's
 attributes as a relabelled onset does (the objects of the frame before). This
 looks at no future frame at all.
 
@@ -158,8 +159,8 @@ def onset_step(codes, speed, attrs, i, prev, match, take, floor, settle, max_bac
     into moving activity y; ``take[y][r]``: what a frame relabelled y takes
     (:func:`onset_takes`; -1 nothing, 0 or 1 the value, an object row's 1 the
     object of frame ``i`` unless the frame acts on or holds one already); a
-    movement keeps a still frame while its speed falls and is above
-    ``settle``. A frame left unknown that holds and grips as the movement
+    movement x keeps a still frame while its speed falls and is above
+    ``settle[x]``. A frame left unknown that holds and grips as the movement
     does (:func:`_fits`) counts as one of its still activities: it is unknown
     only because the hand was not yet, or no longer, Moving. Walks back at
     most ``max_back`` frames, which must be in ``codes`` (or be all there are).
@@ -176,7 +177,7 @@ def onset_step(codes, speed, attrs, i, prev, match, take, floor, settle, max_bac
         prev[h] = y
         if x == y or not (-1 <= x < C and -1 <= y < C):
             continue
-        if (i >= 1 and x >= 0 and settle < speed[i][h] < speed[i - 1][h]
+        if (i >= 1 and x >= 0 and settle[x] < speed[i][h] < speed[i - 1][h]
                 and (match[y][x] if y >= 0 else _fits(attrs, i, h, take[x], match, x))):
             # movement x comes to rest in still activity y: while its speed still falls, frame i is x's
             codes[i][h] = x
@@ -277,7 +278,8 @@ class OnsetRefiner:
     """
 
     def __init__(self, pairs: dict[int, set[int]], floor: float, max_back: int, hands: int,
-                 takes: dict[int, tuple[int, ...]] | None = None, settle: float | None = None):
+                 takes: dict[int, tuple[int, ...]] | None = None,
+                 settle: float | dict[int, float] | None = None):
         size = 1 + max([k for k in pairs] + [m for v in pairs.values() for m in v], default=-1)
         self.match = np.zeros((size, size), np.bool_)
         self.take = np.full((size, len(HAND_FIELDS)), -1, np.int64)
@@ -293,7 +295,11 @@ class OnsetRefiner:
         self._take = [[v if r in _OBJECT_ROWS or v < 0 else bool(v) for r, v in enumerate(row)]
                       for row in self.take.tolist()]
         self.floor, self.max_back, self.H = float(floor), int(max_back), hands
-        self.settle = self.floor if settle is None else float(settle)
+        # where each movement comes to rest: one floor for all, or one per class (the floor where none is given)
+        by_class = settle if isinstance(settle, dict) else {}
+        default = self.floor if settle is None or isinstance(settle, dict) else float(settle)
+        self.settle = np.array([float(by_class.get(c, default)) for c in range(size)], np.float64)
+        self._settle = self.settle.tolist()
         self.keep = max(1, self.max_back)  # frames kept: the walk back's, and the frame before a settling one
         self.codes: list = []         # the frames not final yet (the last ``keep`` at most)
         self.speed: list = []
@@ -302,10 +308,14 @@ class OnsetRefiner:
 
     @classmethod
     def from_rules(cls, rules: Rules, classes: list[str], rate_hz: float, hands: int) -> "OnsetRefiner":
-        """The stage for a model's rules and classes (``onset_floor``, ``onset_max_back`` seconds, ``settle_floor``)."""
+        """The stage for a model's rules and classes (``onset_floor``, ``onset_max_back`` seconds, and
+        ``settle_floor``, or a movement's own ``settle_floor`` where its definition gives one)."""
         th = rules.thresholds
+        defs = {a.name: a for a in rules.activities_for("hand")}
+        settle = {i: (defs[c].settle_floor if c in defs and defs[c].settle_floor is not None
+                      else th["settle_floor"]) for i, c in enumerate(classes)}
         return cls(onset_pairs(rules, classes), th["onset_floor"], int(round(th["onset_max_back"] * rate_hz)),
-                   hands, onset_takes(rules, classes), th["settle_floor"])
+                   hands, onset_takes(rules, classes), settle)
 
     def push_chunk(self, codes, speed, attrs) -> tuple[np.ndarray, np.ndarray]:
         """Add frames: codes, speed (n, H), attrs (n, 4, H). Returns the codes and attrs of the frames now final."""
@@ -335,7 +345,7 @@ class OnsetRefiner:
         ss.append(speed)
         at.append(attrs)
         if codes != self.prev:         # a hand's activity changed (few frames): an onset may be found
-            onset_step(cs, ss, at, len(cs) - 1, self.prev, self._match, self._take, self.floor, self.settle,
+            onset_step(cs, ss, at, len(cs) - 1, self.prev, self._match, self._take, self.floor, self._settle,
                        self.max_back)
         if len(cs) > self.keep:
             del ss[0]
@@ -359,7 +369,7 @@ class OnsetRefiner:
 
 def refine_onsets(codes: np.ndarray, speed: np.ndarray, attrs: np.ndarray, pairs: dict[int, set[int]],
                   takes: dict[int, tuple[int, ...]] | None, floor: float,
-                  max_back: int, settle: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+                  max_back: int, settle: float | dict[int, float] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The refined codes (n, H) and attrs (n, 4, H) of a whole recording's frames; new arrays."""
     r = OnsetRefiner(pairs, floor, max_back, codes.shape[1], takes, settle)
     c, a = r.push_chunk(codes, speed, attrs)

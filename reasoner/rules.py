@@ -80,6 +80,9 @@ class ActivityDef:
     #: Seconds: a run of this activity shorter than this is a fragment, and
     #: joins its neighbours in a plan (0: every run counts).
     min_duration: float = 0.0
+    #: m/s: a hand movement of this activity comes to rest below this speed
+    #: (:mod:`~.onsets`); None: the rules' ``settle_floor`` threshold.
+    settle_floor: float | None = None
 
     @property
     def pattern(self) -> dict[str, str]:
@@ -357,7 +360,8 @@ def parse_rules(docs: list[tuple[str, object]]) -> Rules:
         name = act["name"]
         where = f"{src}: activity {name!r}"
         for key in act:
-            if key not in ("name", "scope", "when", "aliases", "description", "role", "colour", "min_duration"):
+            if key not in ("name", "scope", "when", "aliases", "description", "role", "colour", "min_duration",
+                           "settle_floor"):
                 raise RulesError(f"{where}: unknown key {key!r}")
         role = act.get("role", "action")
         if role not in ROLES:
@@ -370,9 +374,15 @@ def parse_rules(docs: list[tuple[str, object]]) -> Rules:
                 or not 0 <= min_duration < float("inf")):
             raise RulesError(f"{where}: min_duration must be a non-negative number of seconds, "
                              f"got {min_duration!r}")
+        settle = act.get("settle_floor")
+        if settle is not None and (isinstance(settle, bool) or not isinstance(settle, (int, float))
+                                   or not 0 <= settle < float("inf")):
+            raise RulesError(f"{where}: settle_floor must be a non-negative speed in m/s, got {settle!r}")
         scope = act.get("scope", "hand")
         if scope not in SCOPES:
             raise RulesError(f"{where}: unknown scope {scope!r} (expected hand or both)")
+        if settle is not None and scope != "hand":
+            raise RulesError(f"{where}: settle_floor is for hand movements (scope hand)")
         when = act.get("when")
         if not isinstance(when, dict) or not when:
             raise RulesError(f"{where}: 'when' must map attributes to values")
@@ -414,7 +424,7 @@ def parse_rules(docs: list[tuple[str, object]]) -> Rules:
         all_names[name] = name
         activities.append(ActivityDef(name, scope, tuple(pairs), tuple(aliases),
                                       str(act.get("description", "")).strip(), src, role, colour,
-                                      float(min_duration)))
+                                      float(min_duration), None if settle is None else float(settle)))
     # Overlapping patterns (one a specialisation of another) would make the
     # rule samples contradict each other: refuse them too.
     for scope in SCOPES:

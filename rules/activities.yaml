@@ -9,6 +9,9 @@
 # `colour` is the activity's colour in pictures.
 # `min_duration` (seconds, default 0): a shorter run of the activity is a
 # fragment of recognition, and joins its neighbours in a plan.
+# `settle_floor` (m/s, hand movements; default: the threshold settle_floor):
+# the movement's last frames, while its speed falls to rest, stay the
+# movement's down to this speed (reasoner/onsets.py).
 version: 1
 # The order of reports and pictures: the paper's table 5, then the rest.
 report_order: [Reach, Take, Release, Idle, Approach, Revolve, PinInHole]
@@ -40,6 +43,14 @@ activities:
   - name: PutSomethingSomewhere
     scope: hand
     min_duration: 0.25
+    # A part carried to its place slows to a few mm/s before it stops (the last
+    # millimetres of a minimum-jerk movement of a second or more): the carry
+    # keeps its frames down to 10 mm/s, the 99th percentile of a still hand's
+    # speed in the shipped examples, below the threshold settle_floor that a
+    # quick retreat needs (its speed, measured over the centred window, is
+    # still 10 to 30 mm/s when it has stopped). Chosen on the examples
+    # (docs/accuracy.md).
+    settle_floor: 0.010
     colour: "#17becf"
     # ObjectActedOn left out: carrying a part towards another one is still
     # putting it somewhere. A hand that holds a part still while another

@@ -19,7 +19,7 @@ thresholds:
   # A movement's last frames, while its speed still falls to rest, are the movement's.
   # settle_floor, rest_shift and rest_lever were chosen on the shipped examples
   # (docs/accuracy.md), not on the held-out recordings.
-  settle_floor: 0.015     # m/s: below this the movement has come to rest
+  settle_floor: 0.015     # m/s: below this the movement has come to rest (a movement's definition may give its own)
   # A change between two two-hand activities moves to where the pair rests (see
   # reasoner/rests.py): both hands below speed_off and angular_off.
   rest_shift: 0.50        # s: how far the change may move

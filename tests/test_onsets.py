@@ -251,3 +251,23 @@ def test_an_unknown_frame_that_holds_nothing_is_not_a_carrys():
     c, _ = refine_onsets(codes, np.array([0.01, 0.02, 0.05, 0.06])[:, None], attrs,
                          onset_pairs(rules, classes), onset_takes(rules, classes), 0.005, 10)
     assert c[:, 0].tolist() == [-1, -1, put, put]
+
+
+def test_each_movement_comes_to_rest_at_its_own_floor():
+    # the same fall of speed after two movements: a carry (class 1, floor 0.008) keeps
+    # frames down to 0.009, a retreat (class 2, floor 0.015) only the first
+    pairs, takes = {0: {1, 2}}, {1: (1, -1, -1, -1), 2: (1, -1, -1, -1)}
+    speed = np.array([0.05, 0.03, 0.02, 0.012, 0.009, 0.006, 0.004])[:, None]
+    attrs = np.zeros((7, 4, 1), np.int64)
+    attrs[:, 1] = attrs[:, 2] = -1
+    for move, kept in ((1, 5), (2, 3)):
+        codes = np.array([move] * 2 + [0] * 5)[:, None]
+        c, _ = refine_onsets(codes, speed, attrs, pairs, takes, 0.005, 3, {1: 0.008, 2: 0.015})
+        assert c[:, 0].tolist() == [move] * kept + [0] * (7 - kept)
+    # the packaged rules: PutSomethingSomewhere's own floor, Release the threshold's
+    rules = load_rules()
+    classes = load_model(None, rules).classes
+    r = OnsetRefiner.from_rules(rules, classes, 90.0, 2)
+    put, release = classes.index("PutSomethingSomewhere"), classes.index("Release")
+    assert r.settle[put] == pytest.approx(0.010)
+    assert r.settle[release] == pytest.approx(rules.thresholds["settle_floor"])

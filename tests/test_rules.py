@@ -119,6 +119,8 @@ def test_a_users_activity_joins_the_report_order_and_may_name_its_place(tmp_path
     ("min_duration: soon", "min_duration must be a non-negative number of seconds, got 'soon'"),
     ("min_duration: .inf", "min_duration must be a non-negative number of seconds, got inf"),
     ("min_duration: true", "min_duration must be a non-negative number of seconds, got True"),
+    ("settle_floor: -0.01", "settle_floor must be a non-negative speed in m/s, got -0.01"),
+    ("settle_floor: slow", "settle_floor must be a non-negative speed in m/s, got 'slow'"),
 ])
 def test_a_bad_role_or_colour_is_refused_naming_the_activity(tmp_path, entry, message):
     (tmp_path / "mine.yaml").write_text(
@@ -188,3 +190,15 @@ def test_min_duration_is_read_per_activity_and_scope(tmp_path):
     r = load_rules([tmp_path])
     assert r.activity("Hover").min_duration == 0.25 and isinstance(r.activity("Hover").min_duration, float)
     assert r.activity("Wiggle").min_duration == 0.0          # not given: every run counts
+
+
+def test_settle_floor_is_a_hand_movements_own_or_the_thresholds(tmp_path):
+    r = load_rules()
+    assert r.activity("PutSomethingSomewhere", "hand").settle_floor == pytest.approx(0.010)
+    assert r.activity("Release", "hand").settle_floor is None            # the threshold's
+    (tmp_path / "mine.yaml").write_text(
+        "activities:\n"
+        "  - {name: Nudge, scope: both, settle_floor: 0.01,\n"
+        "     when: {Moving: Move, ObjectDistance: far, CollideFlag: 'True', ConnectFlag: 'False'}}\n")
+    with pytest.raises(RulesError, match="activity 'Nudge': settle_floor is for hand movements"):
+        load_rules([tmp_path])
