@@ -338,3 +338,24 @@ def test_read_poses_gives_the_recordings_poses_at_the_frames_asked_for():
         assert np.allclose(pos, raw["objects"]["node_1"]["pos"]) and np.allclose(quat, raw["objects"]["node_1"]["quat"])
         hpos, _ = got[frame].hands["right"]
         assert np.allclose(hpos, raw["hands"]["right"]["pos"])
+
+
+def test_an_approach_resumed_while_the_hands_keep_their_parts_is_one_step():
+    # node_1 is held still, rod_1 approaches it, is carried a little off (the pair out of alpha:
+    # no two-hand activity), and approaches again: the robot has one approach to make
+    segs = (hand_take("left", "node_1", 0) + hand_take("right", "rod_1", 0)
+            + [seg("both", "Approach", 30, 39, objs=("node_1", "rod_1")),
+               seg("right", "PutSomethingSomewhere", 30, 59, ih="rod_1"),
+               seg("left", "Take", 30, 89, ih="node_1"),
+               seg("both", "Approach", 50, 59, objs=("node_1", "rod_1")),
+               seg("both", "PinInHole", 60, 69, objs=("node_1", "rod_1"))])
+    runs = consolidate_segments(segs, RULES, idle_activities(RULES), 10.0)
+    both = [(s.activity, s.start, s.end) for s in runs if s.channel == "both"]
+    assert both == [("Approach", 30, 59), ("PinInHole", 60, 69)]
+    assert not any(r.channel == "right" and r.start <= 59 and 30 <= r.end for r in runs)   # the carry is the approach's
+    # if a hand lets go of its part (or takes another) in between, they are two
+    apart = [s for s in segs if not (s.channel == "left" and s.start == 30)] + [
+        seg("left", "Take", 30, 42, ih="node_1"), seg("left", "Release", 43, 46),
+        seg("left", "Take", 47, 89, ih="node_1")]
+    runs = consolidate_segments(apart, RULES, idle_activities(RULES), 10.0)
+    assert [s.activity for s in runs if s.channel == "both"] == ["Approach", "Approach", "PinInHole"]

@@ -5,7 +5,10 @@ PinInHole runs) and labels both hands while a two-hand activity goes on. A
 plan wants neither:
 
 1. on the two-hand channel, a run shorter than its activity's
-   ``min_duration`` (the rules) joins its neighbours (:func:`join_fragments`);
+   ``min_duration`` (the rules) joins its neighbours (:func:`join_fragments`),
+   and two runs of one kind on one pair with no other two-hand step between
+   them, while the hands go on holding the pair's parts, are one
+   (:func:`join_resumed`: an approach resumed after the parts drifted apart);
 2. every frame of a two-hand run that is not idle is that run's: the
    one-hand runs are cut there (:func:`absorb_two_hand`);
 3. the one-hand channels' fragments join their neighbours, as in 1; a
@@ -31,7 +34,8 @@ from typing import Callable, Sequence
 from ..records import Segment
 from ..rules import Rules
 
-__all__ = ["consolidate_segments", "join_fragments", "absorb_two_hand", "drop_pauses", "min_duration_of"]
+__all__ = ["consolidate_segments", "join_fragments", "join_resumed", "absorb_two_hand", "drop_pauses",
+           "min_duration_of"]
 
 
 def min_duration_of(rules: Rules) -> Callable[[Segment], float]:
@@ -145,6 +149,40 @@ def join_fragments(runs: Sequence[Segment], min_duration: Callable[[Segment], fl
     return sorted(run.values(), key=lambda s: s.start)
 
 
+def join_resumed(both_runs: Sequence[Segment], hand_runs: Sequence[Segment], idle: frozenset[str]) -> list[Segment]:
+    """Two-hand runs, a run resumed after a gap fused with the one before it.
+
+    Two runs of one kind on one pair, with nothing but idle two-hand runs
+    between them, are one run over the gap when every one-hand run in the gap
+    holds one of the pair's parts: the hands neither let go nor took anything
+    else, so the person went on with the same step (the parts came apart by
+    more than ``alpha`` on the way, or a rod's end passed a hole before its
+    carry went on).
+
+    >>> both = [Segment("both", "Approach", 0, 9, 0.0, 0.9, objects=("rod", "node")),
+    ...         Segment("both", "Approach", 20, 29, 2.0, 2.9, objects=("rod", "node"))]
+    >>> hands = [Segment("right", "PutSomethingSomewhere", 0, 29, 0.0, 2.9, "rod")]
+    >>> [(s.start, s.end) for s in join_resumed(both, hands, frozenset({"Idle"}))]
+    [(0, 29)]
+    """
+    out: list[Segment] = []
+    last = None                                  # index in ``out`` of the last run that is a step
+    for b in sorted(both_runs, key=lambda s: s.start):
+        if b.activity in idle:
+            out.append(b)
+            continue
+        if last is not None:
+            p = out[last]
+            if _key(p) == _key(b) and p.end < b.start and all(
+                    h.object_in_hand is not None and h.object_in_hand in p.objects
+                    for h in hand_runs if h.start < b.start and p.end < h.end):
+                out[last:] = [_fuse(p, b)]
+                continue
+        out.append(b)
+        last = len(out) - 1
+    return out
+
+
 def absorb_two_hand(hand_runs: Sequence[Segment], two_hand: Sequence[Segment]) -> list[Segment]:
     """The one-hand runs cut where a two-hand run goes on (the two-hand run is the step there).
 
@@ -228,6 +266,7 @@ def consolidate_segments(segments: Sequence[Segment], rules: Rules, idle: frozen
     both = join_fragments(channels.pop("both", []), of, dt)
     for ch in channels:
         channels[ch].sort(key=lambda s: s.start)
+    both = join_resumed(both, [s for runs in channels.values() for s in runs], idle)
     grasps = {ch: _grasps(runs, take) for ch, runs in channels.items()}
     # a part is grasped before the two-hand step that needs it: that step starts after the grasp
     both = [_after_grasps(b, [g for gs in grasps.values() for g in gs]) if b.activity not in idle else b
