@@ -8,7 +8,8 @@ import numpy as np
 
 from ..poses import minjerk, slerp
 
-__all__ = ["Segment", "lerp_motion", "blend_motion", "sample_segments", "labels_at", "frame_times"]
+__all__ = ["Segment", "lerp_motion", "blend_motion", "blend_duration", "sample_segments", "labels_at",
+           "frame_times"]
 
 
 @dataclass
@@ -44,7 +45,8 @@ def lerp_motion(p0, q0, p1, q1) -> Callable:
 
 def blend_motion(p0, q0, pv, p1, q1, d1: float, t2: float, d2: float) -> Callable:
     """Two minimum-jerk movements, 0 -> ``pv`` (``d1`` s) and ``pv`` -> 1 (``d2`` s, from ``t2`` s
-    on), added up, as a ``Segment.fn`` of the time fraction (``shaped`` False) over ``t2 + d2`` s.
+    on), added up, as a ``Segment.fn`` of the time fraction (``shaped`` False) over
+    :func:`blend_duration` seconds (both movements have ended by then).
 
     A person who lifts a part and carries it away does not stop at the top of
     the lift: the second movement begins while the first is still under way
@@ -54,7 +56,7 @@ def blend_motion(p0, q0, pv, p1, q1, d1: float, t2: float, d2: float) -> Callabl
     second movement's.
     """
     p0, q0, pv, p1, q1 = (np.asarray(a, float) for a in (p0, q0, pv, p1, q1))
-    total = t2 + d2
+    total = blend_duration(d1, t2, d2)
 
     def fn(tau):
         """Poses at time fractions ``tau`` (n,) of the blend."""
@@ -63,6 +65,11 @@ def blend_motion(p0, q0, pv, p1, q1, d1: float, t2: float, d2: float) -> Callabl
         s2 = minjerk((t - t2) / d2)
         return p0 + (pv - p0) * s1[:, None] + (p1 - pv) * s2[:, None], slerp(q0, q1, s2)
     return fn
+
+
+def blend_duration(d1: float, t2: float, d2: float) -> float:
+    """Seconds of :func:`blend_motion`: until the later of its two movements ends."""
+    return max(d1, t2 + d2)
 
 
 def _index(segs, ts) -> np.ndarray:

@@ -12,7 +12,7 @@ import numpy as np
 from ...reasoner.geometry import quat_multiply, quat_normalise, quat_rotate
 from ..poses import angle_between, compose, relative, slerp, yaw_quat
 from ..scene import Scene
-from .motion import Segment, blend_motion, lerp_motion
+from .motion import Segment, blend_duration, blend_motion, lerp_motion
 from .persons import Person
 
 __all__ = ["Plan", "HANDS", "GRASP_HEIGHT"]
@@ -88,7 +88,8 @@ class Plan:
         movement: the second part sets off at 50 to 80 % of the first (drawn), without a stop."""
         p0, q0 = self.pose[h]
         t2 = d1 * float(self.rng.uniform(0.5, 0.8))
-        self.add(h, blend_motion(p0, q0, via, p, q, d1, t2, d2), t2 + d2, label, (p, q), shaped=False)
+        self.add(h, blend_motion(p0, q0, via, p, q, d1, t2, d2), blend_duration(d1, t2, d2), label, (p, q),
+                 shaped=False)
 
     def sync(self, labels: dict):
         """The hand that is behind waits for the other, labelled ``labels[hand]``."""

@@ -214,3 +214,21 @@ def test_the_task_uses_every_part_the_scene_lays_out(scene):
     sc = load_scene(scene)
     used = {x.split(".")[0] for s in sc.steps if s.kind == "join" for x in (s.bring, s.onto)}
     assert used == {p.id for p in sc.parts}
+
+
+@pytest.mark.parametrize("t2,d2", [(0.3, 1.2), (0.36, 0.05)])
+def test_a_blended_movement_starts_and_ends_at_rest_on_its_poses_and_never_stops_between(t2, d2):
+    from vrdemo.sim.humans.motion import blend_duration, blend_motion
+    p0, pv, p1 = np.array([0.0, 0, 0.8]), np.array([0.0, 0, 0.9]), np.array([0.3, 0.1, 1.0])
+    q0 = q1 = np.array([0, 0, 0, 1.0])
+    fn = blend_motion(p0, q0, pv, p1, q1, 0.45, t2, d2)
+    D = blend_duration(0.45, t2, d2)
+    assert D == pytest.approx(max(0.45, t2 + d2))            # both movements have ended
+    tau = np.linspace(0, 1, 2001)
+    p, q = fn(tau)
+    assert np.allclose(p[0], p0) and np.allclose(p[-1], p1) and np.allclose(q[-1], q1)
+    v = np.linalg.norm(np.diff(p, axis=0), axis=1) / (D / 2000)
+    assert max(v[0], v[-1]) < 0.01 * v.max()                   # from rest, to rest
+    dips = [i for i in range(1, len(v) - 1) if v[i] < v[i - 1] and v[i] <= v[i + 1]]
+    assert all(v[i] > 0.02 for i in dips)                      # m/s: it may slow down on the way, not stop
+    assert np.linalg.norm(p - pv, axis=1).min() < 0.05         # it passes near the via point
