@@ -56,7 +56,8 @@ activities:
     # putting it somewhere. A hand that holds a part still while another
     # object is acted on (NotMove, Something, Something, Close) is defined by
     # no activity: the tree calls it unknown (a user may define it: the
-    # README's Hover).
+    # README's Hover). Where such frames only start or end a carry, slower
+    # than speed_on, the onset stage gives them to it (reasoner/onsets.py).
     when: {Moving: Move, ObjectInHand: Something, HandState: Close}
   # Two hands (table 4). Both hands hold parts of different sub-assemblies.
   # ObjectDistance far and moving (carrying the rod towards the node, still
