@@ -4,12 +4,16 @@ import os
 import numpy as np
 import pytest
 from rdflib import Graph, Literal, URIRef
-from rdflib.namespace import RDF, XSD
+from rdflib.namespace import RDF
 
 from vrdemo.reasoner.knowledge.facts import FactsError, activity_iri, resource_iri, write_facts
 from vrdemo.reasoner.knowledge.facts_reader import read_facts
 from vrdemo.reasoner.knowledge.namespace import DATA, DUL, SOMA, VR
 from vrdemo.reasoner.records import Attributes, Connector, Header, ObjectSpec, Segment
+
+# the IRI, not rdflib's XSD namespace at module level: pytest 9.2 looks up names on every
+# module global while collecting, and the namespace warns of each name it does not define
+XSD_DOUBLE = URIRef("http://www.w3.org/2001/XMLSchema#double")
 
 HEADER = Header(rate_hz=10.0, hands=("left", "right"), task='pin "rod"\ninto node',
                 objects=(ObjectSpec("rod_1", "rod", connectors=(Connector("a", (0, 0, 0), (0, 0, 1), (0, 1, 0)),)),
@@ -75,8 +79,8 @@ def test_facts_terms(tmp_path):
     assert (hf, VR.holds, URIRef(resource_iri("rec1", "object", "rod_1"))) in g
     assert (hf, RDF.type, VR.Take) in g and not list(g.triples((hf, VR.activity, None)))
     assert (URIRef(DATA + "rec1/frame/2/left"), VR.holds, node) in g
-    assert (URIRef(DATA + "rec1/frame/1/left"), VR.speed, Literal("1e-07", datatype=XSD.double)) in g
-    assert (f2, VR.time, Literal(0.2, datatype=XSD.double)) in g
+    assert (URIRef(DATA + "rec1/frame/1/left"), VR.speed, Literal("1e-07", datatype=XSD_DOUBLE)) in g
+    assert (f2, VR.time, Literal(0.2, datatype=XSD_DOUBLE)) in g
     seg = URIRef(DATA + "rec1/segment/2")
     assert (seg, VR.activity, VR.PinInHole) in g                # segments keep it, for queries
     # a segment is an action that executes a task individual of its SOMA task class
