@@ -178,36 +178,31 @@ def onset_step(codes, speed, attrs, i, prev, match, take, floor, settle, max_bac
         if x == y or not (-1 <= x < C and -1 <= y < C):
             continue
         if (i >= 1 and x >= 0 and settle[x] < speed[i][h] < speed[i - 1][h]
-                and (match[y][x] if y >= 0 else _fits(attrs, i, h, take[x], match, x))):
+                and (match[y][x] if y >= 0 else _fits(attrs, i, h, take[x]))):
             # movement x comes to rest in still activity y: while its speed still falls, frame i is x's
             codes[i][h] = x
             _writable(attrs, i)
             _take(attrs, i, i - 1, h, take[x])
             prev[h] = x
-        elif y >= 0 and (match[x][y] if x >= 0 else _fits(attrs, i - 1, h, take[y], match, y)):
+        elif y >= 0 and (match[x][y] if x >= 0 else _fits(attrs, i - 1, h, take[y])):
             j = i - 1
             while (j >= lim and codes[j][h] == x and speed[j][h] > floor and speed[j][h] < speed[j + 1][h]
-                   and (x >= 0 or _fits(attrs, j, h, take[y], match, y))):
+                   and (x >= 0 or _fits(attrs, j, h, take[y]))):
                 codes[j][h] = y
                 _writable(attrs, j)
                 _take(attrs, j, i, h, take[y])
                 j -= 1
 
 
-def _fits(attrs, j, h, take, match, y):
-    """Whether an unknown frame ``j`` of hand ``h`` could be movement ``y``'s, but for Moving.
+def _fits(attrs, j, h, take):
+    """Whether an unknown frame ``j`` of hand ``h`` could be a movement's, but for Moving.
 
-    ``y`` must be a movement (some still activity sets off into it), and the
-    frame must hold and grip as ``take`` (``y``'s row of :func:`onset_takes`)
-    says: the hand neither grasped nor let go.
+    ``take`` is the activity's row of :func:`onset_takes`: it must be a
+    movement's (its Moving is Move, as every movement's row says and no other
+    row does), and the frame must hold and grip as the row says: the hand
+    neither grasped nor let go.
     """
-    if j < 0:
-        return False
-    moving = False
-    for s in range(len(match)):
-        if match[s][y]:
-            moving = True
-    if not moving:
+    if j < 0 or take[_MOVING_ROW] != 1:
         return False
     held, grip = take[_OBJECT_ROWS[0]], take[_HANDSTATE_ROW]
     if held >= 0 and (attrs[j][_OBJECT_ROWS[0]][h] >= 0) != (held == 1):
@@ -216,7 +211,7 @@ def _fits(attrs, j, h, take, match, y):
 
 
 @overload(_fits)
-def _fits_compiled(attrs, j, h, take, match, y):
+def _fits_compiled(attrs, j, h, take):
     return _fits
 
 
@@ -288,8 +283,9 @@ class OnsetRefiner:
                 self.match[x, y] = True
                 self.take[y, _MOVING_ROW] = 1
         for y, t in (takes or {}).items():
-            if y < size:
+            if y < size and self.take[y, _MOVING_ROW] == 1:     # a movement's row: Moving stays Move
                 self.take[y] = t
+                self.take[y, _MOVING_ROW] = 1
         self._match = self.match.tolist()
         # the frame-at-a-time form keeps Moving and HandState as bools, as the attributes give them
         self._take = [[v if r in _OBJECT_ROWS or v < 0 else bool(v) for r, v in enumerate(row)]
