@@ -382,33 +382,24 @@ def evaluate_channels(truth: Mapping[str, Sequence[str | None]],
     conf = confusion(all_t, all_p, labels, rules=rules)
     return Report(conf, frames, left_out, segs, overall, notes,
                   boundaries=tuple(boundary_scores(parts, order, window)),
-                  by_kind=_kind_scores(parts, [x for x in conf.labels if x is not None]))
+                  by_kind=_kind_scores(parts, [x for x in conf.labels if x is not None], rules))
 
 
-def _kind_scores(parts, labels) -> tuple:
+def _kind_scores(parts, labels, rules) -> tuple:
     """:class:`KindScores` of each label found on more than one kind of channel, kinds
-    in channel order ("hand" first); ``parts`` are (channel, truth, pred) triples."""
-    counts: dict = {}                            # (label, kind) -> [tp, fp, fn]
+    in channel order ("hand" first): a confusion of each kind's frames on their own
+    (``parts`` are (channel, truth, pred) triples)."""
+    frames: dict = {}                            # kind -> (truth, pred) of its channels' frames
     for ch, t, p in parts:
-        kind = channel_kind(ch)
-        for a, b in zip(t, p):
-            if a == b:
-                if a is not None:
-                    counts.setdefault((a, kind), [0, 0, 0])[0] += 1
-                continue
-            if b is not None:
-                counts.setdefault((b, kind), [0, 0, 0])[1] += 1
-            if a is not None:
-                counts.setdefault((a, kind), [0, 0, 0])[2] += 1
+        tk, pk = frames.setdefault(channel_kind(ch), ([], []))
+        tk += t
+        pk += p
     kinds = {"hand": 0, "both": 1}
+    per = {k: confusion(t, p, rules=rules).per_class()
+           for k, (t, p) in sorted(frames.items(), key=lambda kv: (kinds.get(kv[0], 2), kv[0]))}
     out = []
     for label in labels:
-        mine = sorted((k for x, k in counts if x == label), key=lambda k: (kinds.get(k, 2), k))
-        if len(mine) < 2:
-            continue
-        for kind in mine:
-            tp, fp, fn = counts[(label, kind)]
-            p = tp / (tp + fp) if tp + fp else 0.0
-            r = tp / (tp + fn) if tp + fn else 0.0
-            out.append(KindScores(label, kind, p, r, 2 * p * r / (p + r) if p + r else 0.0, tp + fn))
+        mine = [k for k, scores in per.items() if label in scores]
+        if len(mine) > 1:
+            out += [KindScores(label, k, *per[k][label]) for k in mine]
     return tuple(out)
