@@ -100,7 +100,8 @@ def pose_spread(poses: Sequence[Pose]) -> dict:
     """
     P = np.array([p.position for p in poses], float)
     Q = np.array([p.quaternion for p in poses], float)
-    mean = Pose.of(*mean_pose(P, Q))
+    mp, mq = mean_pose(P, Q)
+    mean = Pose.of(mp, mq)
     dots = np.clip(np.abs(Q @ np.asarray(mean.quaternion)), 0.0, 1.0)
-    return {"mean": mean.to_dict(), "position_m": round(float(np.linalg.norm(P - P.mean(axis=0), axis=1).max()), 6),
+    return {"mean": mean.to_dict(), "position_m": round(float(np.linalg.norm(P - mp, axis=1).max()), 6),
             "angle_deg": round(float(np.degrees(2 * np.arccos(dots)).max()), 4), "samples": len(poses)}
