@@ -1,5 +1,8 @@
 """Activity rules: attributes, thresholds and activities, read from YAML.
 
+What they define (:class:`Rules` and its parts) is in :mod:`.rule_defs`;
+this module reads, validates and merges the files, and gives those names on.
+
 The packaged folder ``rules/`` holds the paper's attributes (tables 1 and 3)
 and activities (tables 2 and 4). Users add activities, or override
 thresholds, by putting YAML files of their own in a folder and passing it
@@ -17,210 +20,18 @@ from __future__ import annotations
 
 import itertools
 import re
-from dataclasses import dataclass, field
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 from typing import Iterable
 
 import yaml
-from .errors import VrdemoError
+
+from .rule_defs import (FEATURES, REQUIRED_THRESHOLDS, ROLES, SCOPES, ActivityDef, AttributeDef, PlanDef,
+                        PrimitiveDef, Rules, RulesError)
 
 __all__ = ["RulesError", "AttributeDef", "ActivityDef", "PrimitiveDef", "PlanDef", "Rules", "load_rules",
            "parse_rules", "packaged_rules", "SCOPES", "ROLES", "FEATURES", "REQUIRED_THRESHOLDS", "packaged_rules_dir"]
-
-SCOPES = ("hand", "both")
-#: What an activity does for a plan (see :attr:`ActivityDef.role`).
-ROLES = ("action", "idle", "join")
-#: Attributes the tree sees, per scope, in this order (paper tables 2 and 4).
-FEATURES = {
-    "hand": ("Moving", "ObjectInHand", "ObjectActedOn", "HandState"),
-    "both": ("Moving", "ObjectDistance", "CollideFlag", "ConnectFlag"),
-}
-REQUIRED_THRESHOLDS = (
-    "speed_window", "speed_on", "speed_off", "angular_on", "angular_off",
-    "acted_on_radius", "approach_speed", "approach_heading", "acted_on_hold", "recede_speed", "grasp_radius",
-    "alpha", "facing_cos", "epsilon_d", "epsilon_cos", "contact_margin", "onset_floor", "onset_max_back", "settle_floor",
-    "rest_shift", "rest_lever",
-)
-
-
-class RulesError(VrdemoError, ValueError):
-    """A rules file breaks the rules schema; the message names file and entry."""
-
-
-@dataclass(frozen=True)
-class AttributeDef:
-    """An attribute of the rules: its name, scopes (hand, both), values, how it is computed, its file."""
-    name: str
-    scope: tuple[str, ...]
-    values: tuple[str, ...]
-    computed: str = ""
-    source: str = ""
-
-
-@dataclass(frozen=True)
-class ActivityDef:
-    """An activity: the attribute values that define it, in one scope.
-
-    ``when`` is a tuple of ``(attribute, value)`` pairs in feature order; an
-    attribute not named matches any value.
-    """
-    name: str
-    scope: str
-    when: tuple[tuple[str, str], ...]
-    aliases: tuple[str, ...] = ()
-    description: str = ""
-    source: str = ""
-    #: ``action`` (the default: a step of a plan), ``idle`` (nothing is done:
-    #: no step), or ``join`` (two sub-assemblies are joined: one step per snap).
-    role: str = "action"
-    #: Colour of the activity in pictures (``#rrggbb``), or "" for one picked in order.
-    colour: str = ""
-    #: Seconds: a run of this activity shorter than this is a fragment, and
-    #: joins its neighbours in a plan (0: every run counts).
-    min_duration: float = 0.0
-    #: m/s: a hand movement of this activity comes to rest below this speed
-    #: (:mod:`~.onsets`); None: the rules' ``settle_floor`` threshold.
-    settle_floor: float | None = None
-
-    @property
-    def pattern(self) -> dict[str, str]:
-        return dict(self.when)
-
-    def matches(self, values: dict[str, str]) -> bool:
-        return all(values.get(a) == v for a, v in self.when)
-
-
-@dataclass(frozen=True)
-class PrimitiveDef:
-    """A robot primitive of the plan library: what it does, what is checked after it, its time limit."""
-    name: str
-    postcondition: str
-    time_limit: float
-    does: str = ""
-    source: str = ""
-
-
-@dataclass(frozen=True)
-class PlanDef:
-    """How the robot performs an activity: primitives in order, each with the postcondition checked.
-
-    ``steps`` is a tuple of ``(primitive, postcondition)``; the postcondition is
-    the primitive's own unless the plan names another for it.
-    """
-    activity: str
-    steps: tuple[tuple[str, str], ...]
-    source: str = ""
-
-
-@dataclass(frozen=True)
-class Rules:
-    thresholds: dict
-    attributes: tuple[AttributeDef, ...]
-    activities: tuple[ActivityDef, ...]
-    sources: tuple[str, ...] = ()
-    extra: dict = field(default_factory=dict, compare=False)
-    #: Activity names in the order reports and pictures show them (the rules'
-    #: ``report_order``, then every other activity in the order defined).
-    report_order: tuple[str, ...] = ()
-    #: The plan library (``rules/plans.yaml``): primitives by name, plans by activity name.
-    primitives: dict = field(default_factory=dict, compare=False)
-    plans: dict = field(default_factory=dict, compare=False)
-
-    def plan_for(self, activity: str) -> PlanDef:
-        """The plan of ``activity`` (or an alias); a :class:`RulesError` says when there is none.
-
-        >>> [p for p, _ in load_rules().plan_for("Grasp").steps]
-        ['find', 'approach', 'grasp', 'lift']
-        """
-        try:
-            name = self.canonical(activity)
-        except KeyError:
-            name = activity
-        if name not in self.plans:
-            raise RulesError(f"rules: activity {activity!r} has no plan in the plan library "
-                             f"(add one under 'plans:' in a rules file; see rules/plans.yaml)")
-        return self.plans[name]
-
-    def activity(self, name: str, scope: str | None = None) -> ActivityDef:
-        """The definition of activity ``name`` (or an alias), in ``scope`` if given (else the first)."""
-        name = self.canonical(name)
-        for a in self.activities:
-            if a.name == name and (scope is None or a.scope == scope):
-                return a
-        raise KeyError(name)
-
-    def with_role(self, role: str) -> frozenset[str]:
-        """Names of the activities whose role is ``role`` (``action``, ``idle`` or ``join``).
-
-        >>> sorted(load_rules().with_role("join"))
-        ['PinInHole']
-        """
-        return frozenset(a.name for a in self.activities if a.role == role)
-
-    def colour(self, name: str) -> str:
-        """The colour the rules give activity ``name`` ("" when they give none)."""
-        for a in self.activities:
-            if a.name == name and a.colour:
-                return a.colour
-        return ""
-
-    def attribute(self, name: str) -> AttributeDef:
-        for a in self.attributes:
-            if a.name == name:
-                return a
-        raise KeyError(name)
-
-    def features(self, scope: str) -> tuple[AttributeDef, ...]:
-        return tuple(self.attribute(n) for n in FEATURES[scope])
-
-    def activities_for(self, scope: str) -> tuple[ActivityDef, ...]:
-        return tuple(a for a in self.activities if a.scope == scope)
-
-    def activity_names(self, scope: str | None = None) -> tuple[str, ...]:
-        seen: dict[str, None] = {}
-        for a in self.activities:
-            if scope is None or a.scope == scope:
-                seen.setdefault(a.name, None)
-        return tuple(seen)
-
-    def canonical(self, name: str) -> str:
-        """The activity name for ``name`` or one of its aliases."""
-        for a in self.activities:
-            if name == a.name or name in a.aliases:
-                return a.name
-        raise KeyError(name)
-
-    def name_of(self, label):
-        """The activity name for ``label`` or one of its aliases; any other label (or ``None``) as it is.
-
-        >>> r = load_rules()
-        >>> r.name_of("Grasp"), r.name_of("Juggling"), r.name_of(None)
-        ('Take', 'Juggling', None)
-        """
-        try:
-            return self.canonical(label)
-        except KeyError:
-            return label
-
-    def aliases(self) -> dict[str, str]:
-        return {al: a.name for a in self.activities for al in a.aliases}
-
-    def space(self, scope: str) -> list[dict[str, str]]:
-        """Every combination of the scope's attribute values (the finite attribute space)."""
-        feats = self.features(scope)
-        return [dict(zip((f.name for f in feats), combo))
-                for combo in itertools.product(*(f.values for f in feats))]
-
-    def samples(self, scope: str) -> list[tuple[dict[str, str], str]]:
-        """Training samples (s, c(s)) of the paper's equation 3, one per point of each pattern."""
-        out = []
-        for combo in self.space(scope):
-            for act in self.activities_for(scope):
-                if act.matches(combo):
-                    out.append((combo, act.name))
-        return out
 
 
 @lru_cache(maxsize=1)
