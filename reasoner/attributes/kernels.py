@@ -143,12 +143,16 @@ def _forward_distance(world, a, b):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _up_distance(world, a, b):
+    """Equation 2's d_up of connectors a and b: 1 - cos of the angle between their up axes."""
+    return 1.0 - (world[a, 2, 0] * world[b, 2, 0] + world[a, 2, 1] * world[b, 2, 1]
+                  + world[a, 2, 2] * world[b, 2, 2])
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _aligned(world, a, b, eps_cos):
     """Equation 2 for connectors a and b: d_forward + d_up below ``eps_cos`` (unit axes)."""
-    fd = _forward_distance(world, a, b)
-    ud = 1.0 - (world[a, 2, 0] * world[b, 2, 0] + world[a, 2, 1] * world[b, 2, 1]
-                + world[a, 2, 2] * world[b, 2, 2])
-    return fd + ud < eps_cos
+    return _forward_distance(world, a, b) + _up_distance(world, a, b) < eps_cos
 
 
 @njit(cache=True, error_model="numpy")
@@ -177,10 +181,12 @@ def pair_geometry(obj_pos, axes, conn_obj, conn_local, side, eps_d, eps_cos, fac
                 if side[b] != 1:
                     continue
                 d = _centre_distance(world, a, b)
-                if d < best and _forward_distance(world, a, b) < facing:
-                    best = d
-                if d < eps_d and _aligned(world, a, b, eps_cos):
-                    hit = True
+                if d < best or d < eps_d:      # equation 2's forward term once, for both tests
+                    fd = _forward_distance(world, a, b)
+                    if d < best and fd < facing:
+                        best = d
+                    if d < eps_d and fd + _up_distance(world, a, b) < eps_cos:
+                        hit = True
         distance[f] = best if best < math.inf else math.nan
         connect[f] = hit
 
