@@ -16,11 +16,11 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from .atomic import atomic_write
-from .evaluate import Confusion, display_name, order_labels, packaged_rules, segments_of
+from .evaluate import display_name, order_labels, packaged_rules, segments_of
 from .rules import Rules
 
-__all__ = ["new_figure", "plot_confusion", "plot_timeline", "activity_colors", "save_figure",
-           "timeline_rows", "plot_result_timeline", "plot_evaluation"]
+__all__ = ["new_figure", "plot_confusion", "confusion_caption", "CHANNEL_NAMES", "plot_timeline",
+           "activity_colors", "save_figure", "timeline_rows", "plot_result_timeline", "plot_evaluation"]
 
 _NONE_COLOR = "#f2f2f2"
 
@@ -107,32 +107,75 @@ def activity_colors(labels: Sequence[str | None], rules: Rules | None = None) ->
     return out
 
 
-def plot_confusion(confusion: Confusion, path, title: str = "Confusion matrix (% per actual activity)",
-                   *, cmap: str = "Blues", precision: Mapping | None = None,
-                   none_frames: int | None = None) -> Path:
-    """Heat map of the row percentages of a confusion matrix, numbers in the cells.
+#: How the caption names a channel.
+CHANNEL_NAMES = {"left": "left hand", "right": "right hand", "both": "both (the two-hand channel)"}
 
-    Rows are the actual activity (with its frame count), columns the inferred
-    one, as in table 5 of the paper: the diagonal is each activity's recall.
-    With ``precision`` (label -> fraction 0-1), each column's precision is
-    written above it. ``none_frames`` are the frames whose truth and
-    prediction both name no activity (left out of the matrix): the
-    ``(none)`` row then counts them, and its diagonal cell says so.
+
+def _listed(items: Sequence[str]) -> str:
+    """``a``, ``a and b``, ``a, b and c``."""
+    items = list(items)
+    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
+
+
+def _recordings(n: int) -> str:
+    return f"{n} recording" + ("" if n == 1 else "s")
+
+
+def confusion_caption(evaluation) -> str:
+    """What :func:`plot_confusion` counts, in words: the channels pooled, the frames
+    and recordings, and what the ``(none)`` row holds.
 
     Parameters
     ----------
-    confusion : Confusion
-        From :func:`vrdemo.reasoner.evaluate.confusion`.
+    evaluation : Evaluation
+        From :func:`vrdemo.reasoner.evaluate.evaluate_recordings`.
+
+    Returns
+    -------
+    str
+    """
+    rep = evaluation.report
+    frames = rep.frames
+    total = sum(frames.values())
+    each = set(frames.values())
+    channels = _listed([CHANNEL_NAMES.get(ch, ch) for ch in frames]) if frames else "no channel"
+    a_channel = f" ({each.pop():,} a channel)" if len(each) == 1 and len(frames) > 1 else ""
+    left = sum(rep.left_out.values())
+    none = rep.no_activity().frames
+    return (f"{total:,} frames of {_recordings(evaluation.recordings)}{a_channel}: the channels "
+            f"{channels}, pooled. (none): the {none:,} frames whose truth names no activity on their "
+            f"channel; the {left:,} of them that the prediction gives no activity too are its diagonal.")
+
+
+def plot_confusion(evaluation, path, *, what: str | None = None, cmap: str = "Blues") -> Path:
+    """Heat map of an evaluation's frames: rows in % of the actual activity, precision on top.
+
+    Every frame of every channel (the hands' and the two-hand channel,
+    pooled) is counted once, as :meth:`Report.every_frame
+    <vrdemo.reasoner.evaluate.Report.every_frame>` counts it: rows are the
+    actual activity (with its frame count), columns the inferred one, as in
+    table 5 of the paper, so the diagonal is each activity's recall; each
+    column's precision is written above it. ``(none)`` is no activity: its
+    row holds every frame whose truth names no activity on its channel, the
+    frames with no activity in the prediction too on its diagonal (the
+    text report leaves these out of its matrix and counts them in its
+    ``(none)`` scores). A caption under the matrix says which channels are
+    pooled and how many frames and recordings are counted
+    (:func:`confusion_caption`).
+
+    Parameters
+    ----------
+    evaluation : Evaluation
+        From :func:`vrdemo.reasoner.evaluate.evaluate_recordings`: its
+        report and how many recordings it scored.
     path : str or os.PathLike
         Output file; the format follows the extension (``.png``, ``.svg``,
         ``.pdf``, ...).
-    title : str, optional
+    what : str, optional
+        What was scored, the title's start; by default "N recordings"
+        (the demo: "This demonstration").
     cmap : str, optional
         matplotlib colour map name.
-    precision : mapping, optional
-        Label -> precision (0-1) of the inferred activity, shown above its column.
-    none_frames : int, optional
-        Frames left out of the matrix because neither side names an activity.
 
     Returns
     -------
@@ -146,26 +189,30 @@ def plot_confusion(confusion: Confusion, path, title: str = "Confusion matrix (%
     OSError
         If the folder is missing or not writable.
     """
-    n = len(confusion.labels)
-    names = confusion.display_names
+    import textwrap
+
+    conf = evaluation.report.every_frame()
+    what = what or _recordings(evaluation.recordings)
+    title = f"{what}: activity of every frame, rows in % (the diagonal is recall)"
+    n = len(conf.labels)
+    names = conf.display_names
     longest = max((len(s) for s in names), default=4)
-    side = max(3.0, 0.6 * n + 0.08 * longest + 1.5)
-    fig = new_figure(side + 1.2, side)
+    side = max(4.0, 0.6 * n + 0.08 * longest + 1.5)
+    fig = new_figure(side + 1.2, side + 0.5)
     fmt = _check_format(fig, Path(path))
     ax = fig.add_subplot(1, 1, 1)
     ax.set_title(title)
+    caption = textwrap.fill(confusion_caption(evaluation), width=int(11 * (side + 1.2)),
+                            break_on_hyphens=False)
     if n == 0:
         ax.text(0.5, 0.5, "no frames", ha="center", va="center", transform=ax.transAxes)
         ax.set_axis_off()
+        ax.text(0.5, -0.05, caption, ha="center", va="top", fontsize=9, transform=ax.transAxes)
         return save_figure(fig, path, fmt)
-    counts = confusion.counts.astype(float)
-    support = confusion.support.astype(int)
-    none_row = confusion.labels.index(None) if None in confusion.labels else -1
-    if none_row >= 0 and none_frames is not None:    # the left-out frames are the (none) row's right ones
-        counts[none_row, none_row] += none_frames
-        support[none_row] += none_frames
-    with np.errstate(invalid="ignore", divide="ignore"):
-        pct = np.where(support[:, None] > 0, 100 * counts / np.maximum(support[:, None], 1), 0.0)
+    counts = conf.counts.astype(float)
+    support = conf.support
+    predicted = conf.counts.sum(axis=0)
+    pct = conf.percent()
     im = ax.imshow(pct, cmap=cmap, vmin=0, vmax=100, aspect="equal")
     size = 9 if n <= 10 else 7 if n <= 16 else 5
     for i in range(n):
@@ -177,12 +224,11 @@ def plot_confusion(confusion: Confusion, path, title: str = "Confusion matrix (%
                 text = f"{v:.1f}" if v < 99.95 else "100"
             ax.text(j, i, text, ha="center", va="center", fontsize=size,
                     color="white" if v > 55 else "black")
-    if precision is not None:
-        top = ax.secondary_xaxis("top")
-        top.set_xticks(range(n), [f"{100 * precision[x]:.1f}" if x in precision else "-"
-                                  for x in confusion.labels], fontsize=size)
-        top.set_xlabel("Precision % of the inferred activity", fontsize=size + 1)
-        top.tick_params(length=0)
+    top = ax.secondary_xaxis("top")
+    top.set_xticks(range(n), [f"{100 * counts[j, j] / predicted[j]:.1f}" if predicted[j] else "-"
+                              for j in range(n)], fontsize=size)
+    top.set_xlabel("Precision % of the inferred activity", fontsize=size + 1)
+    top.tick_params(length=0)
     ax.set_xticks(range(n), names, rotation=40, ha="right", rotation_mode="anchor")
     ax.set_yticks(range(n), [f"{nm} ({int(s)})" for nm, s in zip(names, support)])
     ax.set_xlabel("Inferred activity")
@@ -193,6 +239,9 @@ def plot_confusion(confusion: Confusion, path, title: str = "Confusion matrix (%
     ax.tick_params(which="minor", length=0)
     cb = fig.colorbar(im, ax=ax, fraction=0.046, pad=0.04)
     cb.set_label("% of the actual activity's frames")
+    # under the tick labels and the axis label, whatever their length
+    ax.annotate(caption, xy=(0.5, 0.0), xycoords=lambda renderer: ax.xaxis.get_tightbbox(renderer),
+                xytext=(0, -8), textcoords="offset points", ha="center", va="top", fontsize=9)
     return save_figure(fig, path, fmt)
 
 
@@ -336,12 +385,6 @@ def plot_evaluation(evaluation, prefix, rules: Rules | None = None) -> tuple[Pat
     """
     base = Path(prefix)
     stem = base.with_suffix("") if base.suffix == ".png" else base
-    rep = evaluation.report
-    precision = {x: s.precision for x, s in rep.confusion.per_class().items() if x is not None}
-    precision[None] = rep.no_activity().precision
-    conf = plot_confusion(rep.confusion, f"{stem}_confusion.png",
-                          title=f"Activities, {evaluation.recordings} recording(s): rows in % "
-                                f"(the diagonal is recall)",
-                          precision=precision, none_frames=sum(rep.left_out.values()))
+    conf = plot_confusion(evaluation, f"{stem}_confusion.png")
     timeline = plot_result_timeline(evaluation.last, f"{stem}_timeline.png", rules)
     return conf, timeline

@@ -4,18 +4,27 @@ import os
 import numpy as np
 import pytest
 
-from vrdemo.reasoner.evaluate import confusion
+from vrdemo.reasoner.evaluate import Evaluation, evaluate_channels
 from vrdemo.reasoner.rules import load_rules
-from vrdemo.reasoner.plots import activity_colors, plot_confusion, plot_timeline
+from vrdemo.reasoner.plots import activity_colors, confusion_caption, plot_confusion, plot_evaluation, plot_timeline
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 N = None
 
 
-def _confusion():
-    t = ["Reach"] * 10 + ["Take"] * 8 + ["PinInHole"] * 5 + [N] * 2
-    p = ["Reach"] * 9 + ["Take"] + ["Take"] * 7 + [N] + ["PinInHole"] * 4 + ["Revolve"] + ["Idle"] * 2
-    return confusion(t, p)
+def _evaluation(recordings=1):
+    """31 frames on the left hand, 6 of them of no activity in truth and prediction (left out of
+    the report's confusion), and 31 on the two-hand channel, 10 of them left out."""
+    t = ["Reach"] * 10 + ["Take"] * 8 + ["PinInHole"] * 5 + [N] * 2 + [N] * 6
+    p = ["Reach"] * 9 + ["Take"] + ["Take"] * 7 + [N] + ["PinInHole"] * 4 + ["Revolve"] + ["Idle"] * 2 + [N] * 6
+    both_t = [N] * 11 + ["Approach"] * 20
+    both_p = [N] * 10 + ["Approach"] * 21
+    return Evaluation(evaluate_channels({"left": t, "both": both_t}, {"left": p, "both": both_p}),
+                      recordings, None)
+
+
+def _empty():
+    return Evaluation(evaluate_channels({}, {}), 0, None)
 
 
 def _rows():
@@ -44,7 +53,7 @@ def _only(folder, *names):
 
 
 def test_plot_confusion_png(tmp_path):
-    out = plot_confusion(_confusion(), tmp_path / "confusion.png", title="Test")
+    out = plot_confusion(_evaluation(), tmp_path / "confusion.png", what="Test")
     assert out == tmp_path / "confusion.png"
     _check_png(out)
     _only(tmp_path, "confusion.png")
@@ -52,12 +61,12 @@ def test_plot_confusion_png(tmp_path):
 
 def test_plot_confusion_empty_and_str_path(tmp_path):
     path = str(tmp_path / "empty.png")
-    plot_confusion(confusion([], []), path)
+    plot_confusion(_empty(), path)
     _check_png(path, min_side=100)
 
 
 def test_plot_confusion_other_format(tmp_path):
-    out = plot_confusion(_confusion(), tmp_path / "confusion.svg")
+    out = plot_confusion(_evaluation(), tmp_path / "confusion.svg")
     assert out.read_text().lstrip().startswith("<?xml")
     _only(tmp_path, "confusion.svg")
 
@@ -94,7 +103,7 @@ def test_bad_extension_leaves_no_file(tmp_path, which):
     target = tmp_path / "figure.notanimage"
     with pytest.raises(ValueError, match="format"):
         if which == "confusion":
-            plot_confusion(_confusion(), target)
+            plot_confusion(_evaluation(), target)
         else:
             plot_timeline(*_rows(), target)
     _only(tmp_path)
@@ -103,7 +112,7 @@ def test_bad_extension_leaves_no_file(tmp_path, which):
 def test_missing_folder_leaves_no_file(tmp_path):
     (tmp_path / "afile").write_text("x")
     with pytest.raises(OSError):
-        plot_confusion(_confusion(), tmp_path / "afile" / "c.png")
+        plot_confusion(_evaluation(), tmp_path / "afile" / "c.png")
     with pytest.raises(OSError):
         plot_timeline(*_rows(), tmp_path / "nowhere" / "t.png")
     _only(tmp_path, "afile")
@@ -117,7 +126,7 @@ def test_read_only_folder_leaves_no_file(tmp_path):
     folder.chmod(0o500)
     try:
         with pytest.raises(OSError):
-            plot_confusion(_confusion(), folder / "c.png")
+            plot_confusion(_evaluation(), folder / "c.png")
         _only(folder)
     finally:
         folder.chmod(0o700)
@@ -133,7 +142,7 @@ def test_failure_while_writing_keeps_old_file_and_removes_temp(tmp_path, monkeyp
     from vrdemo.reasoner import atomic
     monkeypatch.setattr(atomic.os, "replace", broken_replace)
     with pytest.raises(OSError, match="disk full"):
-        plot_confusion(_confusion(), target)
+        plot_confusion(_evaluation(), target)
     assert target.read_bytes() == b"old"
     _only(tmp_path, "c.png")
 
@@ -154,7 +163,7 @@ def test_failure_inside_savefig_removes_temp(tmp_path, monkeypatch):
 def test_overwrite_existing(tmp_path):
     target = tmp_path / "c.png"
     target.write_bytes(b"old")
-    plot_confusion(_confusion(), target)
+    plot_confusion(_evaluation(), target)
     _check_png(target)
     _only(tmp_path, "c.png")
 
@@ -203,19 +212,77 @@ def test_timeline_legend_and_confusion_say_the_rules_names(tmp_path, monkeypatch
     assert legend == ["Reach", "Take", "Release", "Idle", "Approach", "PinInHole", "no activity"]
     handles = fig.axes[0].get_legend().legend_handles
     assert handles[1].get_facecolor()[:3] == pytest.approx((1.0, 127 / 255, 14 / 255))    # Take's #ff7f0e
-    fig = _figure_of(monkeypatch, lambda: plot_confusion(_confusion(), tmp_path / "c.png"))
+    fig = _figure_of(monkeypatch, lambda: plot_confusion(_evaluation(), tmp_path / "c.png"))
     ticks = [t.get_text() for t in fig.axes[0].get_xticklabels()]
-    assert ticks == ["Reach", "Take", "Idle", "Revolve", "PinInHole", "(none)"]
+    assert ticks == ["Reach", "Take", "Idle", "Approach", "Revolve", "PinInHole", "(none)"]
 
 
-def test_plot_confusion_shows_precision_and_counts_the_left_out_frames_as_none(tmp_path):
-    c = _confusion()                           # (none) row: 2 frames, both labelled Idle
-    out = plot_confusion(c, tmp_path / "c.svg", precision={"Reach": 0.9, "Take": 0.875, N: 0.5},
-                         none_frames=6)
-    svg = out.read_text()
-    assert "Precision % of the inferred activity" in svg
-    assert "<!-- 87.5 -->" in svg and "<!-- 50.0 -->" in svg
-    # 6 left-out frames are the (none) row's right answers: 6 of 8 = 75 %, its label counts 8
-    assert "<!-- 75.0 -->" in svg and "(none) (8)" in svg
-    plain = plot_confusion(c, tmp_path / "p.svg").read_text()
-    assert "Precision %" not in plain and "(none) (2)" in plain
+def _svg_texts(svg: str) -> list[str]:
+    """The texts matplotlib writes into an SVG, each as a comment before its glyphs."""
+    import re
+    return re.findall(r"<!-- (.*?) -->", svg)
+
+
+def test_plot_confusion_counts_every_frame_and_always_draws_precision(tmp_path):
+    ev = _evaluation()
+    texts = _svg_texts(plot_confusion(ev, tmp_path / "c.svg").read_text())
+    assert "Precision % of the inferred activity" in texts
+    # the (none) row: 8 frames on the left (2 read as Idle, 6 left out: none in truth and
+    # prediction) and 11 on the two-hand channel (1 read as Approach, 10 left out): the 16 left
+    # out are its right answers, 16 of 19 frames
+    assert "(none) (19)" in texts and "84.2" in texts
+    # (none)'s precision: 16 right of the 17 frames read as none (one Take frame read as none)
+    assert "94.1" in texts
+    assert ev.report.no_activity().precision == pytest.approx(16 / 17)
+    assert ev.report.no_activity().recall == pytest.approx(16 / 19)
+    # an activity's precision: Approach, 20 right of 21 read so; Take 7 of 8
+    assert "95.2" in texts and "87.5" in texts
+    # the caption names the pooled channels, the frames and the recordings
+    caption = " ".join(" ".join(texts).split())
+    assert "62 frames of 1 recording (31 a channel)" in caption
+    assert "left hand and both (the two-hand channel), pooled" in caption
+    assert "the 19 frames whose truth names no activity" in caption and "the 16 of them" in caption
+
+
+def test_every_frame_adds_the_left_out_frames_to_the_none_diagonal():
+    rep = _evaluation().report
+    c, full = rep.confusion, rep.every_frame()
+    assert full.labels == c.labels
+    i = c.labels.index(N)
+    assert full.counts[i, i] == c.counts[i, i] + sum(rep.left_out.values()) == 16
+    assert full.total == sum(rep.frames.values()) == 62
+    off = np.ones_like(c.counts, dtype=bool)
+    off[i, i] = False
+    assert (full.counts[off] == c.counts[off]).all()
+    # all right: no (none) class in the confusion, one is added for the left-out frames
+    perfect = evaluate_channels({"left": ["Reach", N, N]}, {"left": ["Reach", N, N]})
+    assert perfect.confusion.labels == ("Reach",)
+    assert perfect.every_frame().labels == ("Reach", N)
+    assert perfect.every_frame().counts.tolist() == [[1, 0], [0, 2]]
+
+
+def test_titles_say_what_was_scored(tmp_path, monkeypatch):
+    fig = _figure_of(monkeypatch, lambda: plot_confusion(_evaluation(), tmp_path / "c.png",
+                                                         what="This demonstration"))
+    assert fig.axes[0].get_title().startswith("This demonstration: ")
+    fig = _figure_of(monkeypatch, lambda: plot_confusion(_evaluation(8), tmp_path / "c.png"))
+    assert fig.axes[0].get_title().startswith("8 recordings: ")
+    assert "of 8 recordings" in confusion_caption(_evaluation(8))
+
+
+def test_plot_evaluation_draws_the_confusion_with_plot_confusion(tmp_path, monkeypatch):
+    import vrdemo.reasoner.plots as plots
+    from vrdemo.reasoner.pipeline import reason
+    from vrdemo.reasoner.tree import load_model
+    from vrdemo.sim.examples import EXAMPLES_DIR
+    from vrdemo.reasoner.evaluate import evaluate_recordings
+
+    model = load_model(None, load_rules())
+    ev = evaluate_recordings([EXAMPLES_DIR / "truss_p1.jsonl.gz"], lambda p: reason(p, model), model.rules)
+    drawn = []
+    real = plots.plot_confusion
+    monkeypatch.setattr(plots, "plot_confusion", lambda e, path, **kw: drawn.append((e, kw)) or real(e, path, **kw))
+    conf, timeline = plot_evaluation(ev, tmp_path / "e.png")
+    assert drawn == [(ev, {})] and conf == tmp_path / "e_confusion.png"
+    _check_png(conf)
+    _check_png(timeline)

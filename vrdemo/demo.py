@@ -45,11 +45,17 @@ class DemoReport:
 
 
 def _side_by_side(person_png: Path, robot_png: Path, path: Path, verdict: str) -> None:
-    """The person's finished assembly beside the robot's, titled, in one picture."""
+    """The person's finished assembly beside the robot's, titled, in one picture.
+
+    The two were taken with one camera (``picture_camera`` of the scene's
+    table), so an assembly at the same place on the table is at the same
+    place in both.
+    """
     from matplotlib.image import imread
 
     from vrdemo.reasoner.plots import new_figure, save_figure
-    fig = new_figure(12, 4.9)
+    fig = new_figure(13, 5.4)
+    fig.subplots_adjust(left=0.01, right=0.99, bottom=0.07, top=0.88, wspace=0.03)   # the pictures at full size
     for k, (png, title) in enumerate(((person_png, "the person's assembly (demonstration)"),
                                       (robot_png, "the robot's assembly (UR5)"))):
         ax = fig.add_subplot(1, 2, k + 1)
@@ -57,6 +63,8 @@ def _side_by_side(person_png: Path, robot_png: Path, path: Path, verdict: str) -
         ax.set_title(title, fontsize=13)
         ax.set_axis_off()
     fig.suptitle(verdict, fontsize=13)
+    fig.text(0.5, 0.03, "Both from the same camera, the whole table in view: the person stood at its "
+                        "left end, the robot stands beyond its right end.", ha="center", fontsize=11)
     save_figure(fig, path)
 
 
@@ -89,7 +97,7 @@ def _run(out, final, scene, person, seed, robot_seed, rules, model, say, t0) -> 
     from PIL import Image
 
     from vrdemo.reasoner.atomic import atomic_path
-    from vrdemo.reasoner.evaluate import evaluate_channels
+    from vrdemo.reasoner.evaluate import evaluate_recordings
     from vrdemo.reasoner.pipeline import reason
     from vrdemo.reasoner.plots import plot_confusion, plot_result_timeline
     from vrdemo.reasoner.report import segments_document, timeline_table, write_json
@@ -121,10 +129,10 @@ def _run(out, final, scene, person, seed, robot_seed, rules, model, say, t0) -> 
     say(timeline_table(res))
 
     say("3/5 scoring the recognition against the recording's truth ...")
-    truth = {ch: [rules.name_of(x) for x in res.truth[ch]] for ch in res.truth}
-    scores = evaluate_channels(truth, {ch: res.labels(ch) for ch in truth}, aliases=rules.aliases(),
-                               rules=rules)
-    plot_confusion(scores.confusion, out / "confusion.png", title="This demonstration: rows in %")
+    # scored as `vrdemo evaluate` scores recordings, this one alone, and drawn by the same function
+    evaluation = evaluate_recordings([rec], lambda _: res, rules)
+    scores = evaluation.report
+    plot_confusion(evaluation, out / "confusion.png", what="This demonstration")
     wrote("confusion.png")
     say(scores.to_text())
 
@@ -140,15 +148,16 @@ def _run(out, final, scene, person, seed, robot_seed, rules, model, say, t0) -> 
     say(f"    {len(doc['steps'])} steps, {joins} joins")
 
     say(f"5/5 the UR5 performs the plan (parts moved up to 3 cm and 15 degrees, seed {robot_seed}) ...")
-    world = RobotWorld(load_scene(scene), seed=robot_seed)
+    layout = load_scene(scene)
+    world = RobotWorld(layout, seed=robot_seed)
     try:
         run = execute(doc, world, rules, recording=rec, out=lambda line: say("    " + line))
         with atomic_path(out / "robot.png") as tmp:
             Image.fromarray(world.image()).save(tmp, format="PNG")
     finally:
         world.close()
-    with atomic_path(out / "person.png") as tmp:
-        replay(rec, snapshot=tmp)
+    with atomic_path(out / "person.png") as tmp:      # the robot picture's camera (picture_camera)
+        replay(rec, snapshot=tmp, table=layout.table)
     verdict = ("the robot built the person's assembly" if run.ok else
                "the robot did not build the person's assembly")
     _side_by_side(out / "person.png", out / "robot.png", out / "result.png", verdict)

@@ -132,6 +132,36 @@ class Report:
         boundary offset within :data:`~.boundaries.BOUNDARY_BAR` frames."""
         return boundary_verdict(self.boundaries, BOUNDARY_BAR)
 
+    def every_frame(self) -> Confusion:
+        """:attr:`confusion` with the frames it leaves out counted: every frame of every channel.
+
+        The left-out frames (no activity in truth and prediction) are the
+        ``(none)`` row's right answers, so they go on its diagonal (a
+        ``(none)`` class is added if the confusion has none). Its ``(none)``
+        row then holds every frame whose truth names no activity, and its
+        precision and recall are :meth:`no_activity`'s; the activities'
+        rows and columns are :attr:`confusion`'s. The pictures show this
+        matrix (:func:`vrdemo.reasoner.plots.plot_confusion`).
+
+        Examples
+        --------
+        >>> r = evaluate_channels({"left": ["Reach", None, None]}, {"left": ["Reach", "Take", None]})
+        >>> c = r.every_frame()
+        >>> c.labels, c.counts.tolist()
+        (('Reach', 'Take', None), [[1, 0, 0], [0, 0, 0], [0, 1, 1]])
+        """
+        c = self.confusion
+        left = sum(self.left_out.values())
+        labels, counts = list(c.labels), c.counts.copy()
+        if None not in labels:
+            if not left:
+                return c
+            labels.append(None)
+            counts = np.pad(counts, ((0, 1), (0, 1)))
+        i = labels.index(None)
+        counts[i, i] += left
+        return Confusion(tuple(labels), counts)
+
     def no_activity(self) -> NoActivityScores:
         """"No activity" as a class: the frames left out (none in truth and
         prediction) are its right answers, which the confusion leaves out."""

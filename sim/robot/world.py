@@ -27,6 +27,7 @@ from typing import Callable
 
 import numpy as np
 
+from ..physics.replay import PICTURE_HEIGHT, PICTURE_WIDTH, picture_camera, render_picture
 from ..scene import Scene
 from ..scene.snap import HeldState, connectable_pairs, plan_snaps
 from ..thresholds import load_thresholds
@@ -42,7 +43,6 @@ __all__ = ["RobotWorld", "Robot", "start_poses", "trusted", "HOLE_EVERY"]
 HOLE_EVERY = 4
 
 SETTLE_STEPS = 60
-EYE, TARGET = (-0.6, -0.9, 1.5), (0.15, 0.0, 0.8)     # the pictures' viewpoint
 
 
 class trusted:
@@ -208,15 +208,15 @@ class RobotWorld:
         for _ in range(int(round(seconds / self.arm.dt))):
             self.c.stepSimulation()
 
-    def image(self, width: int = 480, height: int = 360) -> np.ndarray:
-        """An RGB picture of the scene from the person's side, the arm beyond the table."""
-        import pybullet
-        from .perception import Camera
-        cam = Camera(EYE, TARGET, fov_deg=55, width=width, height=height, near=0.05, far=5.0)
-        rgba = self.c.getCameraImage(width, height, cam.view_matrix().T.ravel().tolist(),
-                                     cam.projection_matrix().T.ravel().tolist(),
-                                     renderer=pybullet.ER_TINY_RENDERER, shadow=0)[2]
-        return np.asarray(rgba, np.uint8).reshape(height, width, 4)[:, :, :3]
+    def image(self, width: int = PICTURE_WIDTH, height: int = PICTURE_HEIGHT) -> np.ndarray:
+        """An RGB picture of the scene from the person's side, the arm beyond the table.
+
+        Taken with the camera of a replay's snapshot of the person's
+        demonstration (:func:`~vrdemo.sim.physics.replay.picture_camera` of
+        the scene's table), so the two assemblies compare at the same place
+        and scale.
+        """
+        return render_picture(self.c, picture_camera(self.scene.table, width, height))
 
     def close(self) -> None:
         self.c.disconnect()
