@@ -17,16 +17,18 @@ import sys
 import time
 from pathlib import Path
 
-from vrdemo.options import (HelpFormatter, Progress, SubParser, UsageError, add_command, check_output,
-                            expand_recordings, read_text, want_progress)
+from vrdemo.options import (SEED, STDOUT, Integer, Parser, Progress, SubParser, UsageError, add_command,
+                            check_output, detail, expand_recordings, one_to_stdout, output_file, quiet,
+                            read_text, say, verbose, want_progress)
 from vrdemo.reasoner.errors import VrdemoError
-from vrdemo.reasoner.report import report_lines, segments_document, timeline_table, write_json
 
 __all__ = ["main", "build_parser", "UsageError"]
 
 EXIT_OK, EXIT_DIFFER, EXIT_BAD_INPUT = 0, 1, 2
 #: What --taskgraph and taskgraph -o write (reasoner.taskgraph.FORMATS, not imported at start-up).
 TASKGRAPH_FORMATS = (".ttl", ".nt", ".graphml", ".dot", ".json", ".png")
+#: Modules the simulator's commands need that the reasoner does not, and how to get them.
+SIMULATOR_MODULES = {"pybullet": "pybullet", "pybullet_data": "pybullet", "pybullet_utils": "pybullet"}
 
 
 def _rules(args):
@@ -43,12 +45,19 @@ def _model(args, extend: bool = False):
         return model
     model, missed = extend_model(model)
     if missed:
-        where = getattr(args, "model", None) or "the packaged model"
-        print(f"note: {where} does not label {', '.join(missed)} as the rules define; "
-              f"its trees are relearnt with the rules' patterns for this run "
-              f"(to keep such a model: vrdemo train RECORDINGS --rules DIR -o MODEL.json)",
-              file=sys.stderr)
+        say(args, f"note: {_model_name(args)} does not label {', '.join(missed)} as the rules define; "
+                  f"its trees are relearnt with the rules' patterns for this run "
+                  f"(to keep such a model: {_train_hint(args)})")
     return model
+
+
+def _model_name(args) -> str:
+    return getattr(args, "model", None) or "the packaged model"
+
+
+def _train_hint(args) -> str:
+    rules = " ".join(f"--rules {d}" for d in (args.rules or ())) or "--rules DIR"
+    return f"vrdemo train RECORDINGS {rules} -o MODEL.json"
 
 
 def example_path(name: str = "truss_p1") -> Path:
@@ -59,64 +68,85 @@ def example_path(name: str = "truss_p1") -> Path:
 def _reason_one(args, model, path, **outputs):
     from vrdemo.reasoner.pipeline import reason
     prog = Progress(Path(str(path)).name, want_progress(args))
+    started = time.perf_counter()
     try:
-        return reason(path, model, allow_truncated=args.allow_truncated,
-                      skip_bad_frames=args.skip_bad_frames, min_frames=args.min_frames,
-                      progress=prog, **outputs)
+        res = reason(path, model, allow_truncated=args.allow_truncated,
+                     skip_bad_frames=args.skip_bad_frames, min_frames=args.min_frames,
+                     progress=prog, **outputs)
     finally:
         prog.done()
+    seconds = time.perf_counter() - started
+    detail(args, f"{Path(str(path)).name}: read and reasoned in {seconds:.2f} s "
+                 f"({res.frames / max(seconds, 1e-9):,.0f} frames/s, {len(res.segments)} segments)")
+    return res
+
+
+def _report(args, res) -> None:
+    """What was read of a recording (frames, skipped lines, truncation), unless --quiet."""
+    from vrdemo.reasoner.report import report_lines
+    say(args, *report_lines(res))
+
+
+def _wrote(args, *paths) -> None:
+    detail(args, *(f"wrote {p}" for p in paths if p and p != STDOUT))
+
+
+#: reason's outputs: option, attribute, what a name must end in, what - (standard output) writes.
+REASON_OUTPUTS = (("--frames", "frames", (".csv",), ".csv"), ("--segments", "segments", (".json",), ".json"),
+                  ("--facts", "facts", (".ttl", ".nt"), ".nt"), ("--taskgraph", "taskgraph", TASKGRAPH_FORMATS, ".json"),
+                  ("--png", "png", (".png",), None))
 
 
 def cmd_reason(args) -> int:
     if args.recording is None and not args.example:
         raise UsageError("give a recording (or --example NAME for a built-in one)")
     path = args.recording or example_path(args.example)
-    check_output(args.frames, [".csv"], "--frames")
-    check_output(args.segments, [".json"], "--segments")
-    check_output(args.facts, [".ttl", ".nt"], "--facts")
-    check_output(args.taskgraph, TASKGRAPH_FORMATS, "--taskgraph")
-    check_output(args.png, [".png"], "--png")
+    for opt, attr, exts, text in REASON_OUTPUTS:
+        check_output(getattr(args, attr), exts, opt, stdout=text is not None)
+    to_stdout = one_to_stdout(**{opt: getattr(args, attr) for opt, attr, _, _ in REASON_OUTPUTS})
     model = _model(args, extend=True)
-    from vrdemo.reasoner.atomic import atomic_path
+    from vrdemo.reasoner.report import segments_document, timeline_table, write_json
     with contextlib.ExitStack() as outputs:       # every output appears at the end, or none does
-        tmp = {k: outputs.enter_context(atomic_path(v)) if v else None
-               for k, v in (("frames", args.frames), ("facts", args.facts), ("segments", args.segments),
-                            ("taskgraph", args.taskgraph), ("png", args.png))}
+        tmp = {attr: outputs.enter_context(output_file(getattr(args, attr), text or ".png"))
+               if getattr(args, attr) else None for _, attr, _, text in REASON_OUTPUTS}
         res = _reason_one(args, model, path, frames_csv=tmp["frames"], facts=tmp["facts"])
-        for line in report_lines(res):
-            print(line, file=sys.stderr)
-        print(timeline_table(res))
+        _report(args, res)
+        if to_stdout is None:                     # else standard output is the document asked for
+            print(timeline_table(res))
         if args.segments:
             write_json(tmp["segments"], segments_document(res, path))      # tmp: renamed at the end
         if args.taskgraph:
             from vrdemo.reasoner.taskgraph import plan_warnings, task_graph_from_results, write_task_graph
             G = task_graph_from_results([res], model.rules)
             write_task_graph(G, tmp["taskgraph"], model.rules)
-            for warning in plan_warnings(G):
-                print(warning, file=sys.stderr)
+            say(args, *plan_warnings(G))
         if args.png:
             from vrdemo.reasoner.plots import plot_result_timeline
             plot_result_timeline(res, tmp["png"], model.rules)
+    _wrote(args, *(getattr(args, attr) for _, attr, _, _ in REASON_OUTPUTS))
     return EXIT_OK
 
 
 def cmd_evaluate(args) -> int:
     from vrdemo.reasoner.evaluate import evaluate_recordings
+    if args.png == STDOUT:
+        raise UsageError("--png -: pictures cannot go to standard output; give a file name prefix")
     if args.png:
         check_output(str(Path(args.png).with_suffix(".png")), [".png"], "--png")
     model = _model(args, extend=True)
     ev = evaluate_recordings(expand_recordings(args.recordings), lambda p: _reason_one(args, model, p),
-                             model.rules, on_result=lambda res: print(*report_lines(res), sep="\n", file=sys.stderr))
+                             model.rules, on_result=lambda res: _report(args, res))
     print(json.dumps(ev.report.to_dict(), indent=1) if args.json else ev.report.to_text())
     if args.png:
         from vrdemo.reasoner.plots import plot_evaluation
         conf, timeline = plot_evaluation(ev, args.png, model.rules)
-        print(f"wrote {conf} and {timeline}", file=sys.stderr)
+        say(args, f"wrote {conf} and {timeline}")
     return EXIT_OK
 
 
 def cmd_train(args) -> int:
-    check_output(args.output, [".json"], "-o")
+    check_output(args.output, [".json"], "-o", stdout=True)
+    started = time.perf_counter()
     from vrdemo.reasoner.tree import train_from_recordings, train_from_table
     rules = _rules(args)
     tables = [p for p in args.inputs if p.lower().endswith((".csv", ".arff", ".csv.gz", ".arff.gz"))]
@@ -134,12 +164,18 @@ def cmd_train(args) -> int:
             no_activity=args.learn_no_activity, allow_truncated=args.allow_truncated,
             skip_bad_frames=args.skip_bad_frames, info={"recordings": [str(p) for p in recs]})
     if result.new_activities:
-        print(f"warning: truth names activities the rules do not define: "
-              f"{', '.join(result.new_activities)}; they are learnt as classes of their own", file=sys.stderr)
-    result.save(args.output)
-    print(result.model.to_text())
+        say(args, f"warning: truth names activities the rules do not define: "
+                  f"{', '.join(result.new_activities)}; they are learnt as classes of their own")
+    with output_file(args.output, ".json") as tmp:
+        result.save(tmp)
+    if args.output != STDOUT:                     # else standard output is the model's JSON
+        print(result.model.to_text())
+        where = args.output
+    else:
+        where = "the model's JSON to standard output"
     if not tables:
-        print(f"wrote {args.output} ({result.frames:,} frames, {args.algorithm})", file=sys.stderr)
+        say(args, f"wrote {where} ({result.frames:,} frames, {args.algorithm})")
+    detail(args, f"trained in {time.perf_counter() - started:.1f} s")
     return EXIT_OK
 
 
@@ -154,12 +190,17 @@ def cmd_tree(args) -> int:
     if len(args.model) > 1:
         raise UsageError("give at most one model file")
     args.model = args.model[0] if args.model else None
+    check_output(args.dot, [".dot", ".gv"], "--dot", stdout=True)
+    if args.dot == STDOUT and args.swrl:
+        raise UsageError("--dot - and --swrl both print on standard output; give --dot a file name")
     model = _model(args)
+    detail(args, f"model: {_model_name(args)} ({model.algorithm})")
     if args.dot:
-        check_output(args.dot, [".dot", ".gv"], "--dot")
-        from vrdemo.reasoner.atomic import atomic_write
-        with atomic_write(args.dot) as f:
-            f.write(model.to_dot())
+        with output_file(args.dot, ".dot") as tmp:
+            Path(tmp).write_text(model.to_dot(), encoding="utf-8")
+        _wrote(args, args.dot)
+        if args.dot == STDOUT:
+            return EXIT_OK
     if args.swrl:
         _need_c45(model, "--swrl")
         from vrdemo.reasoner.knowledge.ontology_gen import tree_to_swrl
@@ -174,14 +215,21 @@ def cmd_tree(args) -> int:
 
 def cmd_check(args) -> int:
     from vrdemo.reasoner.knowledge.crosscheck import run_crosscheck
+    from vrdemo.reasoner.tree import extend_model
     model = _model(args)
     _need_c45(model, "vrdemo check")
-    print("classifying the attribute space with the tree, HermiT (OWL) and Pellet (SWRL) ...",
-          file=sys.stderr, flush=True)
+    _, missed = extend_model(model)               # the rules' activities the model does not label so
+    say(args, "classifying the attribute space with the tree, HermiT (OWL) and Pellet (SWRL) ...")
     started = time.perf_counter()
     result = run_crosscheck(model.trees, model.rules, tolerate=args.tolerate)
-    print(f"done in {time.perf_counter() - started:.1f} s", file=sys.stderr)
+    say(args, f"done in {time.perf_counter() - started:.1f} s")
+    detail(args, *(f"{k}: {v:.1f} s" for k, v in result.timings.items()))
     print(json.dumps(result.to_dict(), indent=1) if args.json else result.to_text())
+    if missed:                                    # the check fails on them: say what to do
+        rules = " ".join(f"--rules {d}" for d in (args.rules or ())) or "--rules DIR"
+        say(args, f"note: {_model_name(args)} does not label {', '.join(missed)} as the rules define, so the "
+                  f"check fails there: train a model with these rules first ({_train_hint(args)}), "
+                  f"then vrdemo check {rules} --model MODEL.json")
     return EXIT_OK if result.ok else EXIT_DIFFER
 
 
@@ -204,37 +252,37 @@ def cmd_query(args) -> int:
         source = task_graph_from_results([_reason_one(args, model, source)], model.rules)
     bindings = None
     if args.bind:
-        bad = [b for b in args.bind if "=" not in b]
+        bad = [b for b in args.bind if "=" not in b or not b.split("=", 1)[0].lstrip("?$")]
         if bad:
-            raise UsageError(f"--bind {bad[0]}: write VAR=VALUE")
+            raise UsageError(f"--bind {bad[0]}: write VAR=VALUE (e.g. --bind step=data:demo/step/3)")
         bindings = dict(b.split("=", 1) for b in args.bind)
+    started = time.perf_counter()
     print(run_query(source, query, fmt=args.format, bindings=bindings), end="")
+    detail(args, f"query ran in {time.perf_counter() - started:.2f} s")
     return EXIT_OK
 
 
 def cmd_taskgraph(args) -> int:
     """One task graph from several demonstrations of the same task."""
     from vrdemo.reasoner.taskgraph import plan_warnings, task_graph_from_results, write_task_graph
-    check_output(args.output, TASKGRAPH_FORMATS, "-o")
+    check_output(args.output, TASKGRAPH_FORMATS, "-o", stdout=True)
     model = _model(args, extend=True)
     results = []
     for path in expand_recordings(args.recordings):
         res = _reason_one(args, model, path)
-        for line in report_lines(res):
-            print(line, file=sys.stderr)
+        _report(args, res)
         results.append(res)
     G = task_graph_from_results(results, model.rules)
-    write_task_graph(G, args.output, model.rules)
-    for warning in plan_warnings(G):
-        print(warning, file=sys.stderr)
-    print(f"{G.number_of_nodes()} steps, {G.number_of_edges()} order/dependency edges "
-          f"from {len(results)} demonstration(s) -> {args.output}")
+    with output_file(args.output, ".json") as tmp:        # -: the plan's JSON on standard output
+        write_task_graph(G, tmp, model.rules)
+    say(args, *plan_warnings(G))
+    summary = (f"{G.number_of_nodes()} steps, {G.number_of_edges()} order/dependency edges "
+               f"from {len(results)} demonstration(s)")
+    if args.output == STDOUT:
+        say(args, summary)
+    else:
+        print(f"{summary} -> {args.output}")
     return EXIT_OK
-
-
-def _seed(text: str) -> int:
-    from vrdemo.sim.robot.commands import seed_argument      # one definition of a seed option
-    return seed_argument(text)
 
 
 def cmd_demo(args) -> int:
@@ -242,10 +290,21 @@ def cmd_demo(args) -> int:
     from vrdemo.demo import run_demo
     if Path(args.out).exists() and not Path(args.out).is_dir():
         raise UsageError(f"{args.out}: --out must be a folder")
+    if not Path(args.out).resolve().parent.is_dir():
+        raise UsageError(f"{args.out}: folder {Path(args.out).resolve().parent} does not exist")
+    from vrdemo.sim.commands import check_scene
+    check_scene(args.scene)
+    import vrdemo.sim.physics.engine  # noqa: F401 - the simulator: missing, it is said before a folder is made
+    started = time.perf_counter()
+
+    def stage(line):                              # the stages as they happen: progress, left out with --quiet
+        if not quiet(args):
+            print(f"[{time.perf_counter() - started:6.1f} s] {line}" if verbose(args) else line, flush=True)
+
     report = run_demo(args.out, scene=args.scene, person=args.person, seed=args.seed,
                       robot_seed=args.robot_seed, rules=_rules(args),
                       model=_model(args, extend=True) if args.model or args.rules else None,
-                      say=lambda line: print(line, flush=True))
+                      say=stage)
     print()
     print(report.execution.to_text())
     print(f"\nwrote {', '.join(report.written)} to {args.out}/ in {report.seconds:.0f} s")
@@ -262,67 +321,86 @@ QUERY_HELP = "SPARQL query text, the name of a shipped query (ontology/queries/N
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="vrdemo", description=DESCRIPTION, formatter_class=HelpFormatter)
+    ap = Parser(prog="vrdemo", description=DESCRIPTION)
     from vrdemo import __version__
     ap.add_argument("--version", action="version", version=f"vrdemo {__version__}")
     sub = ap.add_subparsers(dest="command", metavar="COMMAND", parser_class=SubParser)
     sub.required = True
+    from vrdemo.sim.commands import PERSON_COUNT, register      # light: imports nothing of the simulator
+    from vrdemo.sim.robot.commands import register as register_robot
     add_command(sub, "demo", cmd_demo, "a simulated person assembles a truss, vrdemo understands it, a UR5 "
                 "performs it: everything written to one folder", [
-        ("--out", dict(default="vrdemo-demo", help="output folder")),
-        ("--scene", dict(default="truss_small", help="scene the person assembles (sim/scenes)")),
-        ("--person", dict(type=int, default=3, choices=range(1, 9), metavar="1..8", help="simulated person")),
-        ("--seed", dict(type=_seed, default=7, help="the person's seed")),
-        ("--robot-seed", dict(type=_seed, default=1, help="the robot's table: parts moved up to 3 cm and "
+        ("--out", dict(default="vrdemo-demo", allowed="a folder (made if missing; its parent must exist)",
+                       help="output folder")),
+        ("--scene", dict(default="truss_small", allowed="a shipped scene's name, or a scene YAML file",
+                         help="scene the person assembles (sim/scenes)")),
+        ("--person", dict(type=Integer(1, PERSON_COUNT), default=3, metavar="N", help="simulated person")),
+        ("--seed", dict(type=SEED, default=7, help="the person's seed")),
+        ("--robot-seed", dict(type=SEED, default=1, help="the robot's table: parts moved up to 3 cm and "
                               "15 degrees from the person's (0: not moved)"))], reading=False)
     add_command(sub, "reason", cmd_reason, "recognise the activities of a recording", [
-        ("recording", dict(nargs="?", help="recording (.jsonl or .jsonl.gz, spec v1)")),
-        ("--example", dict(help="use a built-in example recording instead")),
-        ("--frames", dict(metavar="CSV", help="write one row per frame (t,left,right,both,...)")),
-        ("--segments", dict(metavar="JSON", help="write the segments")),
-        ("--facts", dict(metavar="TTL|NT", help="write per-frame attributes and segments as RDF")),
-        ("--taskgraph", dict(metavar="PATH", help="write the plan (.json .ttl .nt .graphml .dot .png)")),
-        ("--png", dict(metavar="PNG", help="write a timeline picture"))])
+        ("recording", dict(nargs="?", allowed="a .jsonl or .jsonl.gz file",
+                           help="recording (.jsonl or .jsonl.gz, spec v1)")),
+        ("--example", dict(metavar="NAME", allowed="a shipped example's name (sim/examples)",
+                           help="use a built-in example recording instead")),
+        ("--frames", dict(metavar="CSV", allowed="a .csv file, or - (standard output)",
+                          help="write one row per frame (t,left,right,both,...)")),
+        ("--segments", dict(metavar="JSON", allowed="a .json file, or - (standard output)",
+                            help="write the segments")),
+        ("--facts", dict(metavar="TTL|NT", allowed="a .ttl or .nt file, or - (N-Triples on standard output)",
+                         help="write per-frame attributes and segments as RDF")),
+        ("--taskgraph", dict(metavar="PATH", allowed="a .json .ttl .nt .graphml .dot or .png file, or - "
+                             "(the plan's JSON on standard output)",
+                             help="write the plan (.json .ttl .nt .graphml .dot .png)")),
+        ("--png", dict(metavar="PNG", allowed="a .png file", help="write a timeline picture"))])
     add_command(sub, "evaluate", cmd_evaluate, "compare recognised activities with a recording's truth", [
-        ("recordings", dict(nargs="+", help="recordings or folders of them")),
+        ("recordings", dict(nargs="+", allowed="recordings (.jsonl, .jsonl.gz) or folders of them",
+                            help="recordings or folders of them")),
         ("--json", dict(action="store_true", help="print the report as JSON")),
-        ("--png", dict(metavar="PREFIX", help="write PREFIX_confusion.png and PREFIX_timeline.png"))])
+        ("--png", dict(metavar="PREFIX", allowed="a file name prefix in an existing folder",
+                       help="write PREFIX_confusion.png and PREFIX_timeline.png"))])
     add_command(sub, "train", cmd_train, "learn the activity model from labelled recordings or a table", [
-        ("inputs", dict(nargs="+", help="recordings with truth, or one CSV/ARFF table")),
-        (("-o", "--output"), dict(required=True, help="model file to write (JSON)")),
+        ("inputs", dict(nargs="+", allowed="recordings or folders of them, or one .csv/.arff table",
+                        help="recordings with truth, or one CSV/ARFF table")),
+        (("-o", "--output"), dict(required=True, allowed="a .json file, or - (standard output)",
+                                  help="model file to write (JSON)")),
         ("--algorithm", dict(choices=["c45", "cart"], default="c45",
                              help="c45: Quinlan's C4.5 as Weka's J48 does it (the paper's); cart: "
                                   "scikit-learn's, for comparison (vrdemo check and --swrl need c45)")),
-        ("--class", dict(dest="class_column", help="class column of a table (default: last)")),
+        ("--class", dict(dest="class_column", metavar="COLUMN", allowed="a column name of the table",
+                         help="class column of a table (default: last)")),
         ("--learn-no-activity", dict(action=argparse.BooleanOptionalAction, default=True,
                                      help="count frames where both hands hold parts but truth names no "
                                           "two-hand activity as samples of no activity"))], model=False)
     add_command(sub, "tree", cmd_tree, "show or export the activity model's trees", [
-        ("model", dict(nargs="*", metavar="[show] MODEL",
+        ("model", dict(nargs="*", metavar="[show] MODEL", allowed="a model file, after an optional word show",
                        help="model file (default: the packaged one); 'show' may come first")),
-        ("--dot", dict(metavar="DOT", help="write the trees as Graphviz DOT")),
+        ("--dot", dict(metavar="DOT", allowed="a .dot or .gv file, or - (standard output)",
+                       help="write the trees as Graphviz DOT")),
         ("--swrl", dict(action="store_true", help="print the trees as SWRL rules"))], model=False, reading=False)
     add_command(sub, "check", cmd_check, "cross-check the tree against the OWL/SWRL definitions", [
-        ("--tolerate", dict(type=int, default=0, metavar="N", help="exit 0 when at most N combinations disagree")),
+        ("--tolerate", dict(type=Integer(0), default=0, metavar="N",
+                            help="exit 0 when at most N combinations disagree")),
         ("--json", dict(action="store_true", help="print the report as JSON"))], reading=False)
     add_command(sub, "taskgraph", cmd_taskgraph, "one plan from several demonstrations (merged)", [
-        ("recordings", dict(nargs="+", help="recordings of the same task, or folders of them")),
-        (("-o", "--output"), dict(required=True, help="plan (.json .ttl .nt .graphml .dot .png)"))])
+        ("recordings", dict(nargs="+", allowed="recordings (.jsonl, .jsonl.gz) or folders of them",
+                            help="recordings of the same task, or folders of them")),
+        (("-o", "--output"), dict(required=True, allowed="a .json .ttl .nt .graphml .dot or .png file, or - "
+                                  "(the plan's JSON on standard output)",
+                                  help="plan (.json .ttl .nt .graphml .dot .png)"))])
     add_command(sub, "query", cmd_query, "SPARQL over a plan or facts (or a recording)", [
-        ("source", dict(help="RDF file (.ttl .nt) or a recording (reasoned on the fly)")),
-        ("query", dict(nargs="?", help=QUERY_HELP)),
-        ("--query-file", dict(metavar="RQ", help="read the query from a file")),
+        ("source", dict(allowed="an RDF file (.ttl .nt .nq .trig .rdf .owl) or a recording",
+                        help="RDF file (.ttl .nt) or a recording (reasoned on the fly)")),
+        ("query", dict(nargs="?", allowed="query text, a shipped query's name, or a .rq file", help=QUERY_HELP)),
+        ("--query-file", dict(metavar="RQ", allowed="a file of SPARQL text", help="read the query from a file")),
         ("--format", dict(choices=["table", "csv", "json"], default="table",
                           help="table: aligned columns, prefixed names; csv or json: SPARQL results")),
-        ("--bind", dict(action="append", metavar="VAR=VALUE", help="bind a query variable"))])
-    try:
-        from vrdemo.sim.commands import register
-        from vrdemo.sim.robot.commands import register as register_robot
-    except ImportError:        # the simulator needs pybullet; the reasoner does not
-        pass
-    else:
-        register(sub)
-        register_robot(sub)
+        ("--bind", dict(action="append", metavar="VAR=VALUE",
+                        allowed="VAR=VALUE (an IRI, a prefixed name such as data:demo/step/3, or text); repeatable",
+                        help="bind a query variable"))])
+    # the simulator's commands are listed even without pybullet: running one says what is missing (main)
+    register(sub)
+    register_robot(sub)
     return ap
 
 
@@ -345,12 +423,26 @@ def _fewer_collections(gen0: int = 100_000):
 
 
 
+def _missing_simulator(e: ModuleNotFoundError, command: str) -> bool:
+    """Whether ``e`` is a module the simulator needs and the reasoner does not (then it is said in one line)."""
+    top = (e.name or "").split(".")[0]
+    if top not in SIMULATOR_MODULES:
+        return False
+    print(f"vrdemo: error: vrdemo {command} needs PyBullet (module {top}), which is not installed; "
+          f"install it with: python3 -m pip install {SIMULATOR_MODULES[top]}", file=sys.stderr)
+    return True
+
+
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
         with _fewer_collections():
             return int(args.func(args) or 0)
+    except ModuleNotFoundError as e:
+        if _missing_simulator(e, args.command):
+            return EXIT_BAD_INPUT
+        raise
     except FileNotFoundError as e:
         print(f"vrdemo: error: {e.filename}: no such file", file=sys.stderr)
         return EXIT_BAD_INPUT

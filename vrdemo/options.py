@@ -1,19 +1,33 @@
-"""What every ``vrdemo`` command shares: its help format, common options, checks of output names, progress.
+"""What every ``vrdemo`` command shares: its parser, common options, checked numbers, outputs, progress.
 
-The commands themselves are in :mod:`vrdemo.cli`; this module holds nothing
-that does a command's work.
+The commands themselves are in :mod:`vrdemo.cli` (and the simulator's in
+``vrdemo.sim.commands`` and ``vrdemo.sim.robot.commands``); this module
+holds nothing that does a command's work. :func:`reference` writes the
+table of every option (``docs/cli.md``): ``python3 -m vrdemo.options``.
 """
 from __future__ import annotations
 
 import argparse
+import contextlib
+import math
+import os
+import shutil
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 from vrdemo.reasoner.errors import VrdemoError
 
-__all__ = ["UsageError", "HelpFormatter", "SubParser", "add_command", "add_common", "Progress",
-           "want_progress", "check_output", "expand_recordings", "read_text"]
+__all__ = ["UsageError", "HelpFormatter", "Parser", "SubParser", "add_command", "add_common", "add_option",
+           "Integer", "Number", "SEED", "MAX_SEED", "STDOUT", "Progress", "ProgressLine", "want_progress",
+           "quiet", "verbose", "say", "detail", "check_output", "one_to_stdout", "output_file",
+           "expand_recordings", "read_text", "allowed_values", "reference"]
+
+#: The file name that means standard output, for outputs that are text.
+STDOUT = "-"
+#: The largest seed (numpy's and Python's generators take 32-bit seeds the same everywhere).
+MAX_SEED = 2 ** 32 - 1
 
 
 class UsageError(VrdemoError, ValueError):
@@ -26,85 +40,295 @@ class HelpFormatter(argparse.RawDescriptionHelpFormatter):
     def _get_help_string(self, action):
         text = action.help or ""
         default = action.default
-        if ("%(default)" not in text and default is not None and default is not False
+        if ("%(default)" not in text and "default:" not in text and default is not None and default is not False
                 and default != argparse.SUPPRESS and action.option_strings and not isinstance(default, list)):
             text += " (default: %(default)s)"
         return text
 
 
-class SubParser(argparse.ArgumentParser):
-    """Subcommand parsers share the help format of the main one."""
+class Parser(argparse.ArgumentParser):
+    """A parser whose errors are one line, ``vrdemo: error: ...``, exit status 2, as every other error."""
 
     def __init__(self, *a, **kw):
         kw.setdefault("formatter_class", HelpFormatter)
         super().__init__(*a, **kw)
 
+    def parse_args(self, args=None, namespace=None):
+        ns, extras = self.parse_known_args(args, namespace)
+        if extras:                                 # said by the command they were given to
+            sub = _commands(self).get(getattr(ns, "command", None), self)
+            sub.error(f"unrecognized arguments: {' '.join(extras)}")
+        return ns
 
-def add_common(p, model: bool = True, reading: bool = True) -> None:
-    """The options of every command that reads recordings (``reading``) or uses a model (``model``)."""
-    p.add_argument("--rules", action="append", metavar="DIR",
+    def error(self, message):
+        text = " ".join(str(message).split())
+        if text.startswith("argument "):           # "argument --seed: must be ..." -> "--seed: must be ..."
+            text = text[len("argument "):]
+        if "must be" not in text:                  # argparse's own words: say where the rest is told
+            text += f" (see {self.prog} --help)"
+        self.exit(2, f"vrdemo: error: {text}\n")
+
+
+#: Subcommand parsers are the same kind of parser.
+SubParser = Parser
+
+
+# --------------------------------------------------------------------------- numbers
+
+def _shown(text) -> str:
+    """A value as the user typed it, on one line and short."""
+    s = str(text)
+    if not s.isprintable():
+        s = s.encode("unicode_escape").decode("ascii")
+    return s if len(s) <= 40 else s[:37] + "..."
+
+
+class Integer:
+    """argparse ``type=``: an integer from ``lo`` to ``hi`` (``None``: no bound), or a one-line refusal.
+
+    >>> Integer(1)("3"), Integer(1).allowed, Integer(0, 9).allowed
+    (3, 'integer 1 or more', 'integer 0..9')
+    """
+
+    def __init__(self, lo: int | None = None, hi: int | None = None):
+        self.lo, self.hi = lo, hi
+
+    @property
+    def allowed(self) -> str:
+        if self.lo is not None and self.hi is not None:
+            return f"integer {self.lo}..{self.hi}"
+        if self.lo is not None:
+            return f"integer {self.lo} or more"
+        if self.hi is not None:
+            return f"integer {self.hi} or less"
+        return "integer"
+
+    def __call__(self, text) -> int:
+        try:
+            value = int(str(text).strip())
+        except ValueError:            # a word, a fraction, or more digits than Python converts
+            value = None
+        if value is None or (self.lo is not None and value < self.lo) or (self.hi is not None and value > self.hi):
+            raise argparse.ArgumentTypeError(f"must be an {self.allowed}, got {_shown(text)}")
+        return value
+
+    def __repr__(self):
+        return self.allowed
+
+
+class Number:
+    """argparse ``type=``: a finite number (``unit`` says of what), or a one-line refusal.
+
+    >>> Number("seconds")("1.5"), Number("seconds").allowed
+    (1.5, 'number (seconds)')
+    """
+
+    def __init__(self, unit: str = ""):
+        self.unit = unit
+
+    @property
+    def allowed(self) -> str:
+        return f"number ({self.unit})" if self.unit else "number"
+
+    def __call__(self, text) -> float:
+        try:
+            value = float(str(text).strip())
+        except ValueError:
+            value = math.nan
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"must be a {self.allowed}, got {_shown(text)}")
+        return value
+
+    def __repr__(self):
+        return self.allowed
+
+
+#: A seed option's type (every seed of every command).
+SEED = Integer(0, MAX_SEED)
+
+
+# --------------------------------------------------------------------------- options
+
+def add_option(p, *flags, allowed: str | None = None, **kw):
+    """``p.add_argument(*flags, **kw)``; ``allowed`` is what the option takes, in words, for docs/cli.md."""
+    action = p.add_argument(*flags, **kw)
+    if allowed is not None:
+        action.allowed = allowed
+    return action
+
+
+def add_common(p, model: bool = True, reading: bool = True, rules: bool = True,
+               progress: bool = False) -> None:
+    """The options commands share: ``--rules``; ``--model`` (``model``); the recording reader's
+    (``reading``); ``--progress`` (``reading`` or ``progress``); ``--quiet`` and ``--verbose`` (every command)."""
+    if rules:
+        add_option(p, "--rules", action="append", metavar="DIR", allowed="a rules folder (YAML files); repeatable",
                    help="extra rules folder (YAML); may be repeated")
     if model:
-        p.add_argument("--model", metavar="MODEL.json", help="activity model (default: the packaged one)")
+        add_option(p, "--model", metavar="MODEL.json", allowed="a model file (what vrdemo train writes)",
+                   help="activity model (default: the packaged one)")
     if reading:
         p.add_argument("--allow-truncated", action="store_true",
                        help="use the frames before a cut-off last line (reported)")
         p.add_argument("--skip-bad-frames", action="store_true",
                        help="skip frames that break the format (each counted in the report)")
-        p.add_argument("--min-frames", type=int, default=1, metavar="N",
+        p.add_argument("--min-frames", type=Integer(1), default=1, metavar="N",
                        help="smoothing: merge segments shorter than N frames (1: none)")
-        p.add_argument("--progress", action="store_true", help="show progress even when not on a terminal")
+    if reading or progress:
+        p.add_argument("--progress", action="store_true",
+                       help="show progress even when not on a terminal (a line every few seconds)")
+    loud = p.add_mutually_exclusive_group()
+    loud.add_argument("-q", "--quiet", action="store_true",
+                      help="print only errors and the command's main output (no progress, notes or report)")
+    loud.add_argument("-v", "--verbose", action="store_true",
+                      help="print more on stderr: what was read and written, and timings")
 
 
 def add_command(sub, name: str, func, help: str, arguments=(), *, model: bool = True,
                 reading: bool = True):
-    """A subcommand from a table: ``arguments`` are ``(flags, keyword arguments)`` pairs."""
-    p = sub.add_parser(name, help=help)
+    """A subcommand from a table: ``arguments`` are ``(flags, keyword arguments)`` pairs
+    (``allowed``: what the option takes, in words, for docs/cli.md)."""
+    p = sub.add_parser(name, help=help, description=help[:1].upper() + help[1:] + ".")
     for flags, kw in arguments:
-        p.add_argument(*((flags,) if isinstance(flags, str) else flags), **kw)
+        add_option(p, *((flags,) if isinstance(flags, str) else flags), **kw)
     add_common(p, model=model, reading=reading)
     p.set_defaults(func=func)
     return p
 
 
-class Progress:
-    """Frames done, on stderr, at most twice a second (only on a terminal unless forced)."""
+def quiet(args) -> bool:
+    return bool(getattr(args, "quiet", False))
 
-    def __init__(self, label: str, enabled: bool):
+
+def verbose(args) -> bool:
+    return bool(getattr(args, "verbose", False))
+
+
+def say(args, *lines) -> None:
+    """Lines on stderr that are not the command's output (notes, what was read), unless ``--quiet``."""
+    if not quiet(args):
+        for line in lines:
+            print(line, file=sys.stderr, flush=True)
+
+
+def detail(args, *lines) -> None:
+    """Lines on stderr only with ``--verbose``."""
+    if verbose(args):
+        for line in lines:
+            print(line, file=sys.stderr, flush=True)
+
+
+# --------------------------------------------------------------------------- progress
+
+def _is_tty(stream) -> bool:
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, ValueError):      # no isatty, or a closed stream
+        return False
+
+
+class ProgressLine:
+    """One progress line on ``stream`` (stderr): rewritten in place (``\\r``) on a terminal, at
+    most every ``every`` seconds (0.5); elsewhere (a log, a pipe) a line of its own at most every
+    5 s, never a carriage return. No colour is ever written (``NO_COLOR`` is honoured trivially)."""
+
+    def __init__(self, stream=None, every: float | None = None):
+        self.stream = stream if stream is not None else sys.stderr
+        self.tty = _is_tty(self.stream)
+        self.every = every if every is not None else (0.5 if self.tty else 5.0)
+        self.shown = False
+        self.last = -math.inf
+
+    def show(self, text: str, final: bool = False) -> None:
+        now = time.monotonic()
+        if now - self.last < self.every and not final:
+            return
+        self.last = now
+        if self.tty:
+            print("\r" + text, end="", file=self.stream, flush=True)
+        else:
+            print(text, file=self.stream, flush=True)
+        self.shown = True
+
+    def done(self) -> None:
+        """End the line (on a terminal)."""
+        if self.shown and self.tty:
+            print(file=self.stream, flush=True)
+
+
+class Progress(ProgressLine):
+    """Frames read of a recording (``progress(frames)``), when ``enabled``."""
+
+    def __init__(self, label: str, enabled: bool, stream=None, every: float | None = None):
+        super().__init__(stream, every)
         self.label, self.enabled = label, enabled
-        self.last = 0.0
         self.t0 = time.monotonic()
 
     def __call__(self, frames: int):
-        if not self.enabled:
-            return
-        now = time.monotonic()
-        if now - self.last >= 0.5:
-            self.last = now
-            rate = frames / max(now - self.t0, 1e-9)
-            print(f"\r{self.label}: {frames:,} frames ({rate:,.0f}/s)", end="", file=sys.stderr,
-                  flush=True)
-
-    def done(self):
-        if self.enabled and self.last:
-            print(file=sys.stderr)
+        if self.enabled:
+            rate = frames / max(time.monotonic() - self.t0, 1e-9)
+            self.show(f"{self.label}: {frames:,} frames ({rate:,.0f}/s)")
 
 
 def want_progress(args) -> bool:
-    """Progress on stderr: asked for, or stderr is a terminal."""
-    return bool(getattr(args, "progress", False)) or sys.stderr.isatty()
+    """Progress on stderr: asked for (``--progress``), or stderr is a terminal; never with ``--quiet``."""
+    if quiet(args):
+        return False
+    return bool(getattr(args, "progress", False)) or _is_tty(sys.stderr)
 
 
-def check_output(path, exts, what) -> None:
-    """Refuse an output name with the wrong ending, or in a folder that does not exist, before any work."""
+# --------------------------------------------------------------------------- outputs
+
+def check_output(path, exts, what, stdout: bool = False) -> None:
+    """Refuse an output name with the wrong ending, or in a folder that does not exist, before any work.
+
+    ``stdout``: the output is text, and ``-`` writes it on standard output.
+    """
     if path is None:
         return
+    if path == STDOUT:
+        if stdout:
+            return
+        raise UsageError(f"{what} -: this output is not text, so it cannot go to standard output; "
+                         f"give a file name ending in {' or '.join(exts)}")
     ext = "".join(Path(path).suffixes[-1:]).lower()
     if ext not in exts:
-        raise UsageError(f"{path}: {what} must end in {' or '.join(exts)}")
+        raise UsageError(f"{path}: {what} must end in {' or '.join(exts)}" + (" (or be -: standard output)"
+                                                                              if stdout else ""))
+    if Path(path).is_dir():
+        raise UsageError(f"{path}: {what} is a folder; give a file name")
     parent = Path(path).resolve().parent
     if not parent.is_dir():
         raise UsageError(f"{path}: folder {parent} does not exist")
+
+
+def one_to_stdout(**outputs) -> str | None:
+    """The option whose output is ``-`` (standard output), refusing two; ``outputs``: option -> path."""
+    named = [opt for opt, path in outputs.items() if path == STDOUT]
+    if len(named) > 1:
+        raise UsageError(f"only one output can go to standard output (- given to {' and '.join(named)})")
+    return named[0] if named else None
+
+
+@contextlib.contextmanager
+def output_file(path, ext: str):
+    """A file name to write an output under: renamed to ``path`` at the end (``reasoner.atomic``), or
+    for ``-`` a temporary file whose text goes to standard output at the end. On failure nothing appears."""
+    if path != STDOUT:
+        from vrdemo.reasoner.atomic import atomic_path
+        with atomic_path(path) as tmp:
+            yield tmp
+        return
+    folder = tempfile.mkdtemp(prefix="vrdemo-stdout-")
+    try:
+        tmp = os.path.join(folder, "output" + ext)
+        yield tmp
+        sys.stdout.flush()
+        with open(tmp, encoding="utf-8") as f:
+            shutil.copyfileobj(f, sys.stdout, 1 << 20)
+        sys.stdout.flush()
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
 
 
 def expand_recordings(paths) -> list[str]:
@@ -113,7 +337,10 @@ def expand_recordings(paths) -> list[str]:
     for p in paths:
         pp = Path(p)
         if pp.is_dir():
-            out += sorted(str(x) for x in pp.iterdir() if x.name.endswith((".jsonl", ".jsonl.gz")))
+            inside = sorted(str(x) for x in pp.iterdir() if x.name.endswith((".jsonl", ".jsonl.gz")))
+            if not inside:
+                raise UsageError(f"{p}: folder holds no recordings (.jsonl or .jsonl.gz files)")
+            out += inside
         else:
             out.append(p)
     if not out:
@@ -125,5 +352,107 @@ def read_text(path: str) -> str:
     """A text file's contents, or one line saying why it cannot be read."""
     try:
         return Path(path).read_text(encoding="utf-8")
+    except IsADirectoryError:
+        raise UsageError(f"{path}: is a folder; give a file") from None
+    except UnicodeDecodeError:
+        raise UsageError(f"{path}: not a text file (UTF-8)") from None
     except OSError as e:
         raise UsageError(f"{path}: cannot read ({e.strerror})") from None
+
+
+# --------------------------------------------------------------------------- reference
+
+def allowed_values(action) -> str:
+    """What an option takes, in words (the ``allowed`` column of docs/cli.md)."""
+    if getattr(action, "allowed", None):
+        return action.allowed
+    if isinstance(getattr(action.type, "allowed", None), str):      # Integer, Number
+        return action.type.allowed
+    if action.choices is not None:
+        return ", ".join(f"`{c}`" for c in action.choices)
+    if isinstance(action, argparse.BooleanOptionalAction):
+        return f"flag (`--no-{action.option_strings[0][2:]}` turns it off)"
+    if action.nargs == 0:
+        return "flag"
+    return "text"
+
+
+def _default(action) -> str:
+    if action.required:
+        return "required"
+    d = action.default
+    if d is None or d is False or d == argparse.SUPPRESS:
+        return ""
+    if d is True:
+        return "on"
+    return f"`{d}`"
+
+
+def _cell(text: str) -> str:
+    return " ".join(str(text).split()).replace("|", "\\|")
+
+
+def _commands(parser):
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            return action.choices
+    return {}
+
+
+def options_of(parser):
+    """``(command, action)`` for every option and argument of every command (help left out)."""
+    for name, sub in _commands(parser).items():
+        for a in sub._actions:
+            if not isinstance(a, argparse._HelpAction):
+                yield name, a
+
+
+def option_name(action) -> str:
+    """How docs/cli.md names an option: its flags (``-o/--output``) or an argument's metavar."""
+    if action.option_strings:
+        return "/".join(action.option_strings)
+    return str(action.metavar or action.dest)
+
+
+def reference(parser) -> str:
+    """docs/cli.md: every option of every command, its allowed values and default, from the parser."""
+    lines = ["# The vrdemo command line", "",
+             "<!-- Generated from the parser: python3 -m vrdemo.options > docs/cli.md "
+             "(tests/test_cli_options.py checks that it matches). -->", "",
+             "Every command takes `-h`/`--help`. What all of them share:", "",
+             "- An error is one line on stderr, `vrdemo: error: ` and what is wrong (the file, the line or "
+             "field, the value and what is allowed); the exit status is 2 and nothing is written: every "
+             "output file appears whole at the end, or not at all.",
+             "- A number is checked when the command line is read: a value outside what the table allows "
+             "is refused before any work.",
+             "- `-` as an output that is text (a table, a JSON or RDF document) writes it on standard "
+             "output instead of a file; then the command's usual printout is left out, and only one "
+             "output may be `-`.",
+             "- `--quiet` prints only errors and the command's main output; `--verbose` adds what was "
+             "read and written, and timings. Progress is shown on a terminal (one line, rewritten), or "
+             "with `--progress` elsewhere (a line every few seconds, no carriage returns); no colour is "
+             "ever written.",
+             "- Exit status: 0 done, 1 the command ran and the answer is no (`check`: the classifiers "
+             "disagree; `execute`, `demo`: the robot did not build the assembly), 2 bad input.",
+             ""]
+    for name, sub in _commands(parser).items():
+        lines += [f"## vrdemo {name}", "", _cell(sub.description or ""), "",
+                  "| option | allowed values | default | what it does |", "| --- | --- | --- | --- |"]
+        for a in sub._actions:
+            if isinstance(a, argparse._HelpAction):
+                continue
+            params = dict(vars(a), prog=sub.prog)
+            try:
+                text = (a.help or "") % params
+            except (KeyError, TypeError, ValueError):
+                text = a.help or ""
+            lines.append(f"| `{_cell(option_name(a))}` | {_cell(allowed_values(a))} | {_cell(_default(a))} "
+                         f"| {_cell(text)} |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":          # python3 -m vrdemo.options > docs/cli.md
+    from vrdemo.cli import build_parser
+    from vrdemo.options import reference as _reference      # this module as the commands import it
+    sys.stdout.write(_reference(build_parser()))

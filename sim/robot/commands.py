@@ -6,11 +6,16 @@ import re
 import sys
 from pathlib import Path
 
+from ...options import SEED, add_common, add_option, detail
 from ...reasoner.errors import VrdemoError
 
-__all__ = ["register", "cmd_execute", "load_plan", "scene_for_plan", "seed_argument"]
+__all__ = ["register", "cmd_execute", "load_plan", "scene_for_plan", "seed_argument", "PLAN_VERSION"]
 
 VIDEO_EVERY = 24      # control steps (1/120 s) between video frames: 5 a simulated second
+#: The plan version read: the one ``reasoner.taskgraph.plan_json`` writes (tests check they agree).
+PLAN_VERSION = 1
+#: Where a plan comes from, for messages.
+PLAN_HINT = "a plan is the JSON that vrdemo reason REC --taskgraph plan.json writes"
 
 
 class ExecuteError(VrdemoError, ValueError):
@@ -39,26 +44,55 @@ def load_plan(path, rules):
     (``reasoner.taskgraph.task_graph_from_results``).
     """
     path = Path(path)
+    if path.is_dir():
+        raise ExecuteError(f"{path}: is a folder; give a plan (.json) or a recording")
     if not path.is_file():
         raise ExecuteError(f"{path}: no such file")
     if path.suffix == ".json":
-        try:
-            doc = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, ValueError) as e:
-            raise ExecuteError(f"{path}: not a plan: {str(e).splitlines()[0]}") from None
-        if not isinstance(doc, dict) or doc.get("format") != "vrdemo-plan":
-            raise ExecuteError(f"{path}: not a vrdemo-plan document")
-        return doc, None, None
+        return read_plan(path), None, None
     from ...reasoner.tree import load_model
     from ...reasoner.pipeline import reason
     from ...reasoner.taskgraph import plan_to_dict, task_graph_from_results
     try:
+        res = reason(str(path), load_model(None, rules))     # the reader's own one-line errors first
         scene = _scene_of_recording(path)
-        res = reason(str(path), load_model(None, rules))
         return plan_to_dict(task_graph_from_results([res], rules)), str(path), scene
-    except (OSError, ValueError, KeyError) as e:
-        raise ExecuteError(f"{path}: cannot reason over it: {str(e).splitlines()[0] if str(e) else type(e).__name__}") \
-            from None
+    except VrdemoError:
+        raise
+    except OSError as e:
+        raise ExecuteError(f"{path}: cannot read ({e.strerror or 'read error'})") from None
+    except (ValueError, KeyError, TypeError):
+        raise ExecuteError(f"{path}: not a plan (.json) nor a recording of format v1 "
+                           f"(docs/recording-format.md)") from None
+
+
+def read_plan(path) -> dict:
+    """A plan document (``reasoner.taskgraph.plan_json``) from a file, checked as far as its format and
+    version; a one-line :class:`ExecuteError` naming the file and the place otherwise."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise ExecuteError(f"{path}: not a text file; {PLAN_HINT}") from None
+    except OSError as e:
+        raise ExecuteError(f"{path}: cannot read ({e.strerror or 'read error'})") from None
+    if not text.strip():
+        raise ExecuteError(f"{path}: empty file; {PLAN_HINT}")
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise ExecuteError(f"{path}: line {e.lineno}, column {e.colno}: not JSON ({e.msg.lower()}); "
+                           f"{PLAN_HINT}") from None
+    except ValueError:                       # numbers too long to read, and the like
+        raise ExecuteError(f"{path}: not JSON; {PLAN_HINT}") from None
+    if not isinstance(doc, dict) or doc.get("format") != "vrdemo-plan":
+        raise ExecuteError(f"{path}: not a plan (no \"format\": \"vrdemo-plan\"); {PLAN_HINT}")
+    version = doc.get("version")
+    if type(version) is not int or version != PLAN_VERSION:
+        shown = "missing" if "version" not in doc else json.dumps(version)
+        raise ExecuteError(f"{path}: \"version\": {shown}: this vrdemo reads plans of version {PLAN_VERSION} "
+                           f"only (what vrdemo reason REC --taskgraph plan.json writes)")
+    return doc
 
 
 def scene_for_plan(doc) -> str | None:
@@ -96,10 +130,13 @@ def cmd_execute(args) -> int:
     from .executor import check_plan, execute
     from .planner import PlanError
     from .world import RobotWorld
-    for out, ext in ((args.snapshot, ".png"), (args.video, ".gif")):
-        if out and (Path(out).suffix != ext or not Path(out).resolve().parent.is_dir()):
-            return _fail(f"{out}: must be a {ext} file in an existing folder")
+    for opt, out, ext in (("--snapshot", args.snapshot, ".png"), ("--video", args.video, ".gif")):
+        if out and (Path(out).suffix.lower() != ext or not Path(out).resolve().parent.is_dir()):
+            return _fail(f"{out}: {opt} must be a {ext} file in an existing folder")
     try:
+        if args.scene:
+            from ..commands import check_scene
+            check_scene(args.scene)
         rules = load_rules(args.rules or ())
         doc, recording, named = load_plan(args.plan, rules)
         name = args.scene or named or scene_for_plan(doc)
@@ -115,6 +152,8 @@ def cmd_execute(args) -> int:
 
         from ..world import bullet_client
         client = bullet_client(pybullet.GUI)
+    import time
+    started = time.perf_counter()
     world = RobotWorld(scene, seed=args.seed, client=client)
     frames = []
     if args.video:
@@ -126,37 +165,34 @@ def cmd_execute(args) -> int:
             print(path)
     finally:
         world.close()
+    detail(args, f"scene {name}, seed {args.seed}: ran in {time.perf_counter() - started:.1f} s")
     return 0 if report.ok else 1
 
 
-def seed_argument(text: str) -> int:
-    """A seed: an integer from 0 up (argparse type)."""
-    import argparse
-    try:
-        value = int(text)
-    except ValueError:
-        value = -1
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"a seed is an integer from 0 up, got {text!r}")
-    return value
+#: A seed option's type (argparse): an integer 0..2**32-1, the one of every command.
+seed_argument = SEED
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser("execute", help="the simulated UR5 performs a plan (plan JSON or recording)")
-    p.add_argument("plan", metavar="TASKGRAPH.json|REC", help="a plan (reason --taskgraph x.json) or a recording")
-    p.add_argument("--scene", help="scene name (sim/scenes) or YAML file (default: the recording's, "
-                                   "or the packaged scene with the plan's parts)")
-    p.add_argument("--seed", type=seed_argument, default=0, help="start perturbation: parts moved up to 3 cm, 15 degrees (0: none)")
-    p.add_argument("--rules", action="append", metavar="DIR", help="extra rules folder (YAML: activities, plans); may be repeated")
+    p = subparsers.add_parser("execute", help="the simulated UR5 performs a plan (plan JSON or recording)",
+                              description="The simulated UR5 performs a plan: a plan's JSON (vrdemo reason "
+                                          "REC --taskgraph plan.json) or a recording, reasoned into its plan.")
+    add_option(p, "plan", metavar="TASKGRAPH.json|REC", allowed="a plan .json file, or a recording",
+               help="a plan (reason --taskgraph x.json) or a recording")
+    add_option(p, "--scene", allowed="a shipped scene's name, or a scene YAML file",
+               help="scene name (sim/scenes) or YAML file (default: the recording's, "
+                    "or the packaged scene with the plan's parts)")
+    p.add_argument("--seed", type=SEED, default=0, help="start perturbation: parts moved up to 3 cm, 15 degrees (0: none)")
     p.add_argument("--gui", action="store_true", help="show PyBullet's window")
-    p.add_argument("--snapshot", help="PNG of the end")
-    p.add_argument("--video", help="animated GIF of the run")
+    add_option(p, "--snapshot", metavar="PNG", allowed="a .png file in an existing folder", help="PNG of the end")
+    add_option(p, "--video", metavar="GIF", allowed="a .gif file in an existing folder", help="animated GIF of the run")
+    add_common(p, model=False, reading=False)
     p.set_defaults(func=cmd_execute)
 
 
 if __name__ == "__main__":   # stand-alone use: python -m vrdemo.sim.robot.commands
-    import argparse
-    ap = argparse.ArgumentParser(prog="vrdemo")
-    register(ap.add_subparsers(dest="command", required=True))
+    from ...options import Parser
+    ap = Parser(prog="vrdemo")
+    register(ap.add_subparsers(dest="command", required=True, parser_class=Parser))
     a = ap.parse_args()
     sys.exit(a.func(a))

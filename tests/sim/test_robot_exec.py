@@ -183,7 +183,7 @@ def test_a_negative_seed_is_refused_by_the_parser(capsys):
     from vrdemo.cli import main
     with pytest.raises(SystemExit) as e:
         main(["execute", "plan.json", "--seed", "-1"])
-    assert e.value.code == 2 and "a seed is an integer from 0 up" in capsys.readouterr().err
+    assert e.value.code == 2 and "--seed: must be an integer 0..4294967295, got -1" in capsys.readouterr().err
 
 
 def test_the_judge_refuses_to_call_nothing_a_match():

@@ -60,8 +60,9 @@ def test_commands(tmp_path, capsys):
     assert args.func(args) == 2
     err = capsys.readouterr().err.strip()
     assert "bad.yaml" in err and "\n" not in err
-    args = ap.parse_args(["record", "--person", "9", "-o", str(out)])
-    assert args.func(args) == 2
+    with pytest.raises(SystemExit) as e:                      # refused when the command line is read
+        ap.parse_args(["record", "--person", "9", "-o", str(out)])
+    assert e.value.code == 2
     args = ap.parse_args(["replay", str(tmp_path / "missing.jsonl"), "--snapshot", str(tmp_path / "x.png")])
     assert args.func(args) == 2
 
