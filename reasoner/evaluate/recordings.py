@@ -16,11 +16,12 @@ from ..rules import Rules
 from .labels import packaged_rules
 from .report import Report, evaluate_channels
 
-__all__ = ["EvaluationError", "Evaluation", "merge_channels", "evaluate_recordings"]
+__all__ = ["EvaluationError", "Evaluation", "merge_channels", "evaluate_recordings", "check_truth_labels"]
 
 
 class EvaluationError(VrdemoError, ValueError):
-    """A recording cannot be evaluated (it has no truth); the message names it."""
+    """A recording cannot be evaluated (it has no truth, or a truth label the rules do not know);
+    the message names it."""
 
 
 @dataclass(frozen=True)
@@ -81,6 +82,27 @@ def merge_channels(results: Iterable, rules: Rules | None = None) -> tuple[dict,
     return truth, pred, starts
 
 
+def check_truth_labels(path, res, rules: Rules) -> None:
+    """Refuse a truth label that names no activity: neither the rules' (or an alias of one) nor one
+    the model labels (``res.classes``: a model trained on such truth learnt it as a class).
+
+    The message names the file, the line (``res.line``, when the result has it) and the label.
+    """
+    known = set(rules.activity_names()) | set(rules.aliases()) | set(getattr(res, "classes", ()) or ())
+    for channel, labels in res.truth.items():
+        unknown = set(labels) - known - {None}
+        if not unknown:
+            continue
+        i = next(k for k, x in enumerate(labels) if x in unknown)
+        lines = getattr(res, "line", None)
+        where = f"line {int(lines[i])}" if lines is not None and i < len(lines) else f"frame {i + 1}"
+        aliases = ", ".join(sorted(rules.aliases()))
+        raise EvaluationError(
+            f"{path}: {where}: truth {channel} \"{labels[i]}\" is not an activity the rules define "
+            f"({', '.join(rules.activity_names())}{'; aliases: ' + aliases if aliases else ''}); "
+            f"define it in a rules folder (--rules DIR) or correct the label")
+
+
 def evaluate_recordings(paths: Iterable, reason_one: Callable, rules: Rules | None = None, *,
                         on_result: Callable | None = None) -> Evaluation:
     """Reason over recordings and score them together against their truth.
@@ -107,7 +129,9 @@ def evaluate_recordings(paths: Iterable, reason_one: Callable, rules: Rules | No
     Raises
     ------
     EvaluationError
-        A recording has no truth labels (nothing after it is reasoned).
+        A recording has no truth labels, or a label that is neither an
+        activity of the rules (or of the model), nor an alias of one
+        (nothing after it is reasoned).
     """
     rules = packaged_rules() if rules is None else rules
     count, last = 0, None
@@ -118,6 +142,7 @@ def evaluate_recordings(paths: Iterable, reason_one: Callable, rules: Rules | No
             res = reason_one(path)
             if res.truth is None:
                 raise EvaluationError(f"{path}: has no `truth` labels to evaluate against")
+            check_truth_labels(path, res, rules)
             if on_result is not None:
                 on_result(res)
             count += 1
