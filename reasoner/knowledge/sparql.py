@@ -277,8 +277,8 @@ def run_query(source, query: str, fmt: str = "table", bindings: Mapping[str, obj
     declared = check_query(query)
     for var in _required(query):
         if not bindings or not any(k.lstrip("?$") == var for k in bindings):
-            raise QueryError(f"this query needs ?{var} bound (vrdemo query ... --bind {var}=IRI, "
-                             f"or bindings={{'{var}': ...}})")
+            raise QueryError(f"this query needs ?{var} bound: give --bind {var}=IRI "
+                             f"(e.g. --bind {var}=data:demo/step/3)")
     store = load_store(source)
     defaults = {p: ns for p, ns in DEFAULT_PREFIXES.items() if p not in declared}
     prefixes = {**DEFAULT_PREFIXES, **declared}
@@ -352,7 +352,7 @@ def with_values(query: str, bindings: Mapping[str, object]) -> str:
     """
     for name, term in bindings.items():
         if not re.fullmatch(r"\w+", name):
-            raise QueryError(f"cannot bind {name!r}: not a variable name")
+            raise QueryError(f"cannot bind {name!r}: not a variable name (letters, digits and _)")
         if isinstance(term, ox.BlankNode):
             raise QueryError(f"cannot bind ?{name} to a blank node (a query cannot name one)")
     toks = [(m.lastgroup, m.group(), m.start()) for m in _TOKEN.finditer(query)
