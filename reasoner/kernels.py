@@ -7,6 +7,8 @@ kernels are in :mod:`.attributes.kernels`.
 """
 from __future__ import annotations
 
+from . import _numba_cache  # noqa: F401  (first: numba's cache folder, see there)
+
 from numba import njit
 
 __all__ = ["place_objects", "forward_fill"]

@@ -11,6 +11,8 @@ same bits (numba, no fast-math; see :mod:`.kernels`).
 """
 from __future__ import annotations
 
+from .. import _numba_cache  # noqa: F401  (first: numba's cache folder, see there)
+
 import math
 
 from numba import njit
