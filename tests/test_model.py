@@ -79,16 +79,60 @@ def test_packaged_default_model_loads_and_covers_the_rules():
         assert m.classify("hand", values) == act, values
 
 
+_HINT = "a model is the JSON file that vrdemo train RECORDINGS -o MODEL.json writes"
+_MODEL = {"format": "vrdemo-activity-model", "version": 1, "algorithm": "c45"}
+
+
 def test_bad_model_files(tmp_path):
+    """Each bad model file: one line naming the file, what is wrong and how to get a model, in the user's words."""
+    good = json.loads(json.dumps(train_model(RULES).to_dict()))
+    no_params = json.loads(json.dumps(good))
+    del no_params["trees"]["hand"]["params"]
+    cases = {                                      # file content -> the message after "x.json: "
+        "{not json": f"line 1, column 2: not JSON; {_HINT}",
+        "": f"empty file, not a model; {_HINT}",
+        "[1, 2]": f"not a vrdemo activity model (the file is not a JSON object); {_HINT}",
+        json.dumps({"format": "something else"}):
+            f'not a vrdemo activity model (its \'format\' is "something else", not "vrdemo-activity-model"); {_HINT}',
+        json.dumps({"format": "vrdemo.c45/1"}): f"a lone C4.5 tree, not a vrdemo activity model; {_HINT}",
+        json.dumps(dict(_MODEL, version=7)):
+            "model version 7 not supported, this vrdemo reads version 1; "
+            "train one with vrdemo train RECORDINGS -o MODEL.json",
+        json.dumps(dict(_MODEL, version=True)):
+            "model version true not supported, this vrdemo reads version 1; "
+            "train one with vrdemo train RECORDINGS -o MODEL.json",
+        json.dumps({"format": "vrdemo-activity-model", "algorithm": "c45"}):
+            "no 'version' entry, this vrdemo reads version 1; "
+            "train one with vrdemo train RECORDINGS -o MODEL.json",
+        json.dumps(_MODEL): f"not a vrdemo model: no 'trees' entry; {_HINT}",
+        json.dumps(dict(_MODEL, algorithm="id3", trees={})):
+            f'unknown algorithm "id3" (this vrdemo reads c45, cart); {_HINT}',
+        json.dumps(dict(_MODEL, trees={"hand": {"format": "x"}})):
+            f'broken model: the one-hand tree is not a C4.5 tree (its \'format\' is "x", not "vrdemo.c45/1"); {_HINT}',
+        json.dumps(no_params): f"broken model: the one-hand tree: no 'params' entry; {_HINT}",
+        json.dumps(dict(good, features={"hand": ["Moving"], "both": good["features"]["both"]})):
+            "the one-hand tree was learnt from other attributes than this vrdemo's (ObjectInHand, ObjectActedOn, "
+            f"HandState not in its 'features'); {_HINT}",
+    }
     p = tmp_path / "x.json"
-    p.write_text("{not json")
-    with pytest.raises(ModelError, match="x.json"):
-        load_model(p, RULES)
-    p.write_text(json.dumps({"format": "something else"}))
-    with pytest.raises(ModelError, match="not a vrdemo activity model"):
-        load_model(p, RULES)
-    with pytest.raises(ModelError, match="no such model"):
+    for text, said in cases.items():
+        p.write_text(text)
+        with pytest.raises(ModelError) as ei:
+            load_model(p, RULES)
+        assert str(ei.value) == f"{p}: {said}", text
+    with pytest.raises(ModelError) as ei:
         load_model(tmp_path / "missing.json", RULES)
+    assert str(ei.value) == f"{tmp_path / 'missing.json'}: no such model file; {_HINT}"
+    (tmp_path / "folder.json").mkdir()
+    with pytest.raises(ModelError) as ei:
+        load_model(tmp_path / "folder.json", RULES)
+    assert str(ei.value) == f"{tmp_path / 'folder.json'}: a folder, not a model file; {_HINT}"
+    p.write_bytes(b"\x80\x81{}")
+    with pytest.raises(ModelError) as ei:
+        load_model(p, RULES)
+    assert str(ei.value) == f"{p}: not JSON (not UTF-8 text); {_HINT}"
+    p.write_text(json.dumps(good))
+    assert load_model(p, RULES).tables == train_model(RULES).tables
 
 
 def test_dot_export_has_both_steps():

@@ -81,6 +81,6 @@ def test_gzip_cut_inside_the_header(tmp_path):
         read_recording(p)
     # a whole header that is not JSON is still said to be so
     p.write_bytes(gzip.compress(b'{"format": oops\n'))
-    with pytest.raises(RecordingError, match="line 1: header is not valid JSON"):
+    with pytest.raises(RecordingError, match="line 1: not JSON \\(the header must be a JSON object"):
         read_recording(p)
 

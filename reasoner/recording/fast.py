@@ -12,6 +12,7 @@ chunk, by :class:`~.chunks.ChunkBuilder`.
 from __future__ import annotations
 
 import itertools
+import re
 from typing import Any
 
 import msgspec
@@ -110,6 +111,24 @@ def build_decoders(names: HeaderNames, extra_frame=(), extra_hand=(), extra_pose
 
 
 _MISS = object()
+_AT = re.compile(r" - at `\$([^`]*)`$")
+
+
+def _undecodable(e: Exception) -> BadField:
+    """A line the careful path found sound but the decoder refuses, said without the decoder's words.
+
+    The field is the decoder's path up to its first unnamed part (a key or an index).
+
+    >>> b = _undecodable(msgspec.ValidationError("Expected `str`, got `int` - at `$.truth[...]`"))
+    >>> b.field, b.reason
+    ('truth', 'a value the format does not allow here (docs/recording-format.md)')
+    """
+    m = _AT.search(str(e))
+    field = m.group(1).split("[")[0].lstrip(".") if m else ""
+    if field:
+        return BadField(field, "a value the format does not allow here (docs/recording-format.md)")
+    return BadField("", "cannot read this frame: it holds a value the format does not allow "
+                        "(docs/recording-format.md)")
 
 
 def _column(values: list, cache: dict, convert) -> list:
@@ -172,12 +191,12 @@ class FrameDecoder:
             except BadField as bad:
                 return bad
             if not unknown:
-                return BadField("", f"cannot decode frame ({e})")
+                return _undecodable(e)
             self._learn(unknown)
             try:
                 fr = self.decode(msgspec.json.encode(clean))
             except (msgspec.DecodeError, msgspec.ValidationError) as e2:
-                return BadField("", f"cannot decode frame ({e2})")
+                return _undecodable(e2)
         names = self.names
         try:
             held = fr.held

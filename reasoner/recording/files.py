@@ -9,6 +9,7 @@ naming the line reached.
 from __future__ import annotations
 
 import gzip
+import re
 import zlib
 from typing import Iterator
 
@@ -18,6 +19,16 @@ from .errors import RecordingError
 __all__ = ["gunzip_blocks", "file_blocks", "file_lines", "gzip_cut_short"]
 
 _BLOCK = 1 << 20
+
+
+def _zlib_reason(e: zlib.error) -> str:
+    """What zlib found wrong, without its error number (``invalid block type``).
+
+    >>> _zlib_reason(zlib.error("Error -3 while decompressing data: incorrect header check"))
+    'the compressed data is damaged (incorrect header check)'
+    """
+    detail = re.sub(r"^Error -?\d+ while [\w ]+?: ", "", str(e)).strip()
+    return f"the compressed data is damaged ({detail})" if detail else "the compressed data is damaged"
 
 
 def gzip_cut_short(path) -> bool:
@@ -104,11 +115,11 @@ def file_blocks(path: str, report: ReadReport, allow_truncated: bool) -> Iterato
                 if not allow_truncated:
                     raise RecordingError(path, count + 1, None,
                                          "corrupt gzip: compressed stream ends early (truncated file); "
-                                         "allow_truncated reads the frames before it") from None
+                                         "--allow-truncated reads the frames before it") from None
                 report.truncated = True
                 break
             except zlib.error as e:
-                raise RecordingError(path, count + 1, None, f"corrupt gzip: {e}") from None
+                raise RecordingError(path, count + 1, None, f"corrupt gzip: {_zlib_reason(e)}") from None
             if block is None:
                 break
             parts = (rest + block).split(b"\n")

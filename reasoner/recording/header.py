@@ -12,7 +12,7 @@ import re
 from ..geometry import unity_to_flu
 from ..records import Connector, Header, ObjectSpec, ReadReport
 from .errors import BadField, RecordingError
-from .values import array, mapping, number, require, string, typename, unit, vector
+from .values import array, mapping, number, require, shown, string, typename, unit, vector
 
 __all__ = ["FORMAT", "VERSION", "HAND_NAMES", "AXES", "parse_header"]
 
@@ -69,16 +69,16 @@ def _parse_header(obj, report) -> Header:
     if "format" not in obj:
         raise BadField("format", "missing field (is this a vr-demonstration recording?)")
     if obj["format"] != FORMAT:
-        raise BadField("format", f"expected {FORMAT!r}, got {obj['format']!r}")
+        raise BadField("format", f"expected {shown(FORMAT)}, got {shown(obj['format'])}")
     version = require(obj, "version", "version")
     if isinstance(version, bool) or not isinstance(version, int) or version != VERSION:
-        raise BadField("version", f"unsupported version {version!r} (this reader reads {VERSION})")
+        raise BadField("version", f"unsupported version {shown(version)} (this vrdemo reads version {VERSION})")
     rate = number(require(obj, "rate_hz", "rate_hz"), "rate_hz")
     if rate <= 0:
         raise BadField("rate_hz", f"must be positive, got {rate:g}")
     axes = obj.get("axes", "z-up")
     if axes not in AXES:
-        raise BadField("axes", f"expected 'z-up' or 'unity', got {axes!r}")
+        raise BadField("axes", f'expected "z-up" or "unity", got {shown(axes)}')
     hands = _hands(require(obj, "hands", "hands"))
     objects = []
     seen: set[str] = set()
@@ -103,7 +103,7 @@ def _hands(hands) -> list:
         raise BadField("hands", f"expected one or two hands, got {len(hands)}")
     for i, h in enumerate(hands):
         if h not in HAND_NAMES:
-            raise BadField(f"hands[{i}]", f"expected 'left' or 'right', got {h!r}")
+            raise BadField(f"hands[{i}]", f'expected "left" or "right", got {shown(h)}')
     if len(set(hands)) != len(hands):
         raise BadField("hands", "duplicate hand")
     return hands
@@ -114,9 +114,9 @@ def _new_id(d, f: str, kind: str, seen: set, where: str = "") -> str:
     mapping(d, f)
     i = string(require(d, "id", f + ".id"), f + ".id")
     if not _ID_RE.match(i):
-        raise BadField(f + ".id", f"malformed {kind} id {i!r} (allowed: A-Z a-z 0-9 _ -)")
+        raise BadField(f + ".id", f"malformed {kind} id {shown(i)} (allowed: A-Z a-z 0-9 _ -)")
     if i in seen:
-        raise BadField(f + ".id", f"duplicate {kind} id {i!r}{where}")
+        raise BadField(f + ".id", f"duplicate {kind} id {shown(i)}{where}")
     seen.add(i)
     return i
 
@@ -138,7 +138,7 @@ def _object(o, f: str, seen: set, unity: bool, unknown: set) -> ObjectSpec:
     cseen: set[str] = set()
     for j, c in enumerate(array(o.get("connectors", []), f + ".connectors")):
         cf = f"{f}.connectors[{j}]"
-        cid = _new_id(c, cf, "connector", cseen, f" in object {oid!r}")
+        cid = _new_id(c, cf, "connector", cseen, f" in object {shown(oid)}")
         pos = vector(require(c, "pos", cf + ".pos"), 3, cf + ".pos")
         fwd = unit(vector(require(c, "forward", cf + ".forward"), 3, cf + ".forward"), cf + ".forward")
         up = unit(vector(require(c, "up", cf + ".up"), 3, cf + ".up"), cf + ".up")

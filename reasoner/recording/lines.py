@@ -23,6 +23,8 @@ __all__ = ["iter_chunks", "chunks_of_blocks"]
 
 _LINES_PER_BLOCK = 16
 _WS = b" \t\r\n"
+#: What a line that is not JSON should be (said after the reason, for a line that is not the last).
+_A_FRAME_IS = "each frame is one JSON object on one line (docs/recording-format.md)"
 
 
 def iter_chunks(lines: Iterable[bytes | str], header: Header, report: ReadReport | None = None, *,
@@ -105,7 +107,7 @@ def chunks_of_blocks(groups: Iterable[list], header: Header, report: ReadReport 
                 pl, pe = pending
                 pending = None
                 yield from before_error()
-                reject(pl, pe.field, pe.reason)
+                reject(pl, pe.field, f"{pe.reason}; {_A_FRAME_IS}")
             err = dec.add(b, line, raw)
             if err is not None:
                 if err.not_json:
@@ -164,6 +166,6 @@ def chunks_of_blocks(groups: Iterable[list], header: Header, report: ReadReport 
         if not allow_truncated:
             raise RecordingError(path, pl, None,
                                  f"truncated last line ({pe.reason}); "
-                                 "allow_truncated reads the frames before it")
+                                 "--allow-truncated reads the frames before it")
         report.truncated = True
     report.complete = True

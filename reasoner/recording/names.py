@@ -10,7 +10,7 @@ from __future__ import annotations
 from ..records import Header
 from .errors import BadField
 from .header import HAND_NAMES
-from .values import array, mapping, require, string, typename
+from .values import array, mapping, require, shown, string, typename
 
 __all__ = ["HeaderNames"]
 
@@ -56,21 +56,21 @@ class HeaderNames:
             raise BadField(field, f"expected an object id, got {typename(o)}")
         i = self.obj_index.get(o)
         if i is None:
-            raise BadField(field, f"unknown object {o!r} (not in the header)")
+            raise BadField(field, f"unknown object {shown(o)} (not in the header)")
         return i
 
     def conn(self, c, field: str) -> tuple[int, int]:
         """The (object index, connector index) of ``"object.connector"``."""
         if not isinstance(c, str):
-            raise BadField(field, f"expected 'object.connector', got {typename(c)}")
+            raise BadField(field, f'expected "object.connector", got {typename(c)}')
         r = self.conn_index.get(c)
         if r is None:
             if "." not in c:
-                raise BadField(field, f"malformed connector {c!r} (expected 'object.connector')")
+                raise BadField(field, f'malformed connector {shown(c)} (expected "object.connector")')
             o = c.split(".", 1)[0]
             if o not in self.obj_index:
-                raise BadField(field, f"unknown object {o!r} in connector {c!r}")
-            raise BadField(field, f"unknown connector {c!r}")
+                raise BadField(field, f"unknown object {shown(o)} in connector {shown(c)}")
+            raise BadField(field, f"unknown connector {shown(c)}")
         return r
 
     def held(self, held: dict) -> tuple:
@@ -93,7 +93,7 @@ class HeaderNames:
             a = parse(pair[0], f + "[0]")
             b = parse(pair[1], f + "[1]")
             if a == b:
-                raise BadField(f, f"{pair[0]!r} paired with itself")
+                raise BadField(f, f"{shown(pair[0])} paired with itself")
             out.add((a, b) if a < b else (b, a))
         return frozenset(out)
 
@@ -103,7 +103,7 @@ class HeaderNames:
 
     def connectable(self, pairs) -> frozenset:
         """``connectable`` as a set of ordered pairs of (object, connector) indices."""
-        return self._pairs(pairs, "connectable", self.conn, "'object.connector' strings")
+        return self._pairs(pairs, "connectable", self.conn, '"object.connector" strings')
 
     def events(self, events) -> list:
         """Check ``events`` (a snap names two known connectors); returned as given."""
@@ -125,7 +125,7 @@ class HeaderNames:
             if k not in self.truth_keys:
                 if k in HAND_NAMES:
                     raise BadField(f"truth.{k}", "hand not declared in the header")
-                raise BadField(f"truth.{k}", "unknown key (expected a hand of the header or 'both')")
+                raise BadField(f"truth.{k}", 'unknown key (expected a hand of the header or "both")')
             if v is not None and not isinstance(v, str):
                 raise BadField(f"truth.{k}", f"expected an activity name or null, got {typename(v)}")
         return truth

@@ -21,6 +21,7 @@ from .lines import chunks_of_blocks
 __all__ = ["Recording", "open_recording", "read_recording"]
 
 _CUT_HEADER = "corrupt gzip: compressed stream ends before the end of the header line"
+_HEADER_IS = "the header must be a JSON object, see docs/recording-format.md"
 
 
 class Recording:
@@ -57,16 +58,20 @@ class Recording:
             try:
                 obj = json.loads(raw)
             except UnicodeDecodeError:
-                raise RecordingError(self.path, line, None, "header is not UTF-8 text (binary file?)") from None
-            except ValueError as e:
+                raise RecordingError(self.path, line, None, "not UTF-8 text (a binary file?); a recording is "
+                                     "JSON lines, plain or gzipped (docs/recording-format.md)") from None
+            except RecursionError:
+                raise RecordingError(self.path, line, None, f"nested too deeply to read ({_HEADER_IS})") from None
+            except ValueError:
                 # a header cut by the end of a gzip stream has no line break
                 if report.truncated or (not raw.endswith(b"\n") and gzip_cut_short(self.path)):
                     raise RecordingError(self.path, line, None, _CUT_HEADER) from None
-                raise RecordingError(self.path, line, None, f"header is not valid JSON ({e})") from None
+                raise RecordingError(self.path, line, None, f"not JSON ({_HEADER_IS})") from None
             return line, parse_header(obj, line, path=self.path, report=self.report)
         if report.truncated:
             raise RecordingError(self.path, line or 1, None, _CUT_HEADER)
-        raise RecordingError(self.path, None, None, "empty file: no header line")
+        raise RecordingError(self.path, None, None, "empty file: no header line (a recording is JSON lines, "
+                                                    "a header first; docs/recording-format.md)")
 
     def chunks(self) -> Iterator[Chunk]:
         """Yield the frames as chunks, validating as it goes (restarts on each call).

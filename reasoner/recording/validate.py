@@ -12,13 +12,28 @@ from typing import Any
 
 from .errors import BadField
 from .names import HeaderNames
-from .values import array, mapping, number, quaternion, require, typename, vector
+from .values import array, mapping, number, quaternion, require, shown, typename, vector
 
-__all__ = ["FRAME_FIELDS", "HAND_FIELDS", "POSE_FIELDS", "validate_frame"]
+__all__ = ["FRAME_FIELDS", "HAND_FIELDS", "POSE_FIELDS", "validate_frame", "not_json_reason"]
 
 FRAME_FIELDS = ("t", "hands", "objects", "held", "contacts", "connectable", "events", "truth")
 HAND_FIELDS = ("pos", "quat", "grip")
 POSE_FIELDS = ("pos", "quat")
+
+
+def not_json_reason(e: Exception) -> str:
+    """Why :func:`json.loads` refused a line, in the file's terms (where, not the decoder's words).
+
+    >>> not_json_reason(json.JSONDecodeError("Expecting value", '{"t": ', 6))
+    'not valid JSON at column 7'
+    """
+    if isinstance(e, UnicodeDecodeError):
+        return "not valid JSON: not UTF-8 text"
+    if isinstance(e, RecursionError):
+        return "not valid JSON: nested too deeply to read"
+    if isinstance(e, json.JSONDecodeError):
+        return f"not valid JSON at column {e.colno}"
+    return "not valid JSON"
 
 
 def validate_frame(raw: bytes, names: HeaderNames) -> tuple[dict, set[str]]:
@@ -42,15 +57,13 @@ def validate_frame(raw: bytes, names: HeaderNames) -> tuple[dict, set[str]]:
     Raises
     ------
     BadField
-        At the first problem; ``not_json`` is set when the line is not JSON.
+        At the first problem; ``not_json`` is set when the line is not JSON
+        (its reason is :func:`not_json_reason`'s).
     """
     try:
         obj = json.loads(raw)
     except (ValueError, RecursionError) as e:
-        if isinstance(e, UnicodeDecodeError):
-            raise BadField("", "not valid JSON (not UTF-8 text)", not_json=True) from None
-        raise BadField("", f"not valid JSON ({e})" if len(str(e)) < 80 else "not valid JSON",
-                       not_json=True) from None
+        raise BadField("", not_json_reason(e), not_json=True) from None
     if not isinstance(obj, dict):
         raise BadField("", f"frame is not a JSON object (got {typename(obj)})")
     unknown = {f"frame.{k}" for k in obj if k not in FRAME_FIELDS}
@@ -71,7 +84,7 @@ def validate_frame(raw: bytes, names: HeaderNames) -> tuple[dict, set[str]]:
         if isinstance(g, bool) or not isinstance(g, (int, float)):
             raise BadField(f + ".grip", f"expected 0 or 1, got {typename(g)}")
         if g not in (0, 1):
-            raise BadField(f + ".grip", f"expected 0 or 1, got {g!r}")
+            raise BadField(f + ".grip", f"expected 0 or 1, got {shown(g)}")
         unknown.update(f"frame.hands.*.{k}" for k in hd if k not in HAND_FIELDS)
         ch[h] = {"pos": pos, "quat": quat, "grip": g}
     clean["hands"] = ch

@@ -5,11 +5,12 @@ Each check returns the value (as Python numbers or tuples) or raises
 """
 from __future__ import annotations
 
+import json
 import math
 
 from .errors import BadField
 
-__all__ = ["QUAT_EPS", "AXIS_EPS", "typename", "number", "vector", "quaternion", "string",
+__all__ = ["QUAT_EPS", "AXIS_EPS", "typename", "shown", "number", "vector", "quaternion", "string",
            "mapping", "array", "require", "unit"]
 
 QUAT_EPS = 1e-6          # a quaternion shorter than this is "zero"
@@ -31,6 +32,21 @@ def typename(x) -> str:
     if isinstance(x, dict):
         return "an object"
     return type(x).__name__
+
+
+def shown(x) -> str:
+    """A JSON value as a file writes it, on one line and short (``"rod_1"``, ``null``, ``[1, 2]``).
+
+    >>> shown("z-up"), shown(None), shown(True), shown({"a": 1})
+    ('"z-up"', 'null', 'true', '{"a": 1}')
+    """
+    try:
+        s = json.dumps(x, ensure_ascii=False)
+    except (TypeError, ValueError):
+        s = str(x)
+    if not s.isprintable():
+        s = s.encode("unicode_escape").decode("ascii")
+    return s if len(s) <= 40 else s[:37] + "..."
 
 
 def number(x, field: str) -> float:

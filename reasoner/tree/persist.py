@@ -16,7 +16,7 @@ from ..atomic import atomic_write
 from ..rules import FEATURES, SCOPES, Rules
 from .c45 import C45, C45_FORMAT
 from .cart import TableTree
-from .model import MODEL_FORMAT, ActivityModel, ModelError
+from .model import ALGORITHMS, MODEL_FORMAT, ActivityModel, ModelError
 
 __all__ = ["default_model_path", "save_model", "load_model", "save_tree", "load_tree"]
 
@@ -32,14 +32,62 @@ def _write_json(obj: dict, path: str | os.PathLike) -> None:
         f.write(data + "\n")
 
 
-def _read_json(path: Path):
+#: What a user does to get a file each loader reads (said after what is wrong with one).
+_MODEL_HINT = "a model is the JSON file that vrdemo train RECORDINGS -o MODEL.json writes"
+_TREE_HINT = "a lone tree is the JSON file that vrdemo train TABLE -o TREE.json writes"
+#: The ``version`` of the model files this vrdemo reads (and :meth:`~.model.ActivityModel.to_dict` writes).
+MODEL_VERSION = 1
+#: How messages name each scope's tree.
+_TREE_NAMES = {"hand": "one-hand", "both": "two-hand"}
+_BROKEN = (KeyError, TypeError, ValueError, AttributeError, IndexError, RecursionError)
+
+
+def _shown(x) -> str:
+    """A JSON value as the file writes it, short (``"c45"``, ``7``, ``null``)."""
+    try:
+        s = json.dumps(x, ensure_ascii=False)
+    except (TypeError, ValueError):
+        s = str(x)
+    return s if len(s) <= 40 else s[:37] + "..."
+
+
+def _read_json(path: Path, what: str, hint: str):
+    """The JSON document of a ``what`` file, or a one-line :class:`ModelError` naming it."""
     try:
         with open(path, encoding="utf-8") as f:
-            return json.load(f)
+            text = f.read()
     except FileNotFoundError:
-        raise ModelError(f"{path}: no such model file") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
-        raise ModelError(f"{path}: not a model file ({e})") from None
+        raise ModelError(f"{path}: no such {what} file; {hint}") from None
+    except IsADirectoryError:
+        raise ModelError(f"{path}: a folder, not a {what} file; {hint}") from None
+    except UnicodeDecodeError:
+        raise ModelError(f"{path}: not JSON (not UTF-8 text); {hint}") from None
+    except OSError as e:
+        raise ModelError(f"{path}: cannot read the {what} file ({e.strerror or 'read error'})") from None
+    if not text.strip():
+        raise ModelError(f"{path}: empty file, not a {what}; {hint}")
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as e:
+        raise ModelError(f"{path}: line {e.lineno}, column {e.colno}: not JSON; {hint}") from None
+    except RecursionError:
+        raise ModelError(f"{path}: nested too deeply to be a {what} file; {hint}") from None
+
+
+def _not_in_form(e: Exception) -> str:
+    """What a tree's reading stumbled on, in the file's terms: the entry it lacks, if that is it."""
+    if isinstance(e, KeyError) and e.args and isinstance(e.args[0], str):
+        return f"no '{e.args[0]}' entry"
+    return "not in the form vrdemo writes"
+
+
+def _format_of(d, expected: str) -> str:
+    """Why a document is not of format ``expected``: no JSON object, no ``format``, or another."""
+    if not isinstance(d, dict):
+        return "the file is not a JSON object"
+    if "format" not in d:
+        return "no 'format' entry"
+    return f"its 'format' is {_shown(d['format'])}, not {_shown(expected)}"
 
 
 def save_model(model: ActivityModel, path: str | os.PathLike) -> None:
@@ -55,43 +103,74 @@ def save_tree(tree: C45, path: str | os.PathLike) -> None:
 def load_tree(path: str | os.PathLike) -> C45:
     """Read a tree written by :func:`save_tree`."""
     path = Path(path)
-    d = _read_json(path)
+    d = _read_json(path, "tree", _TREE_HINT)
     if not isinstance(d, dict) or d.get("format") != C45_FORMAT:
-        raise ModelError(f"{path}: not a vrdemo C4.5 tree")
+        raise ModelError(f"{path}: not a vrdemo C4.5 tree ({_format_of(d, C45_FORMAT)}); "
+                         f"{_TREE_HINT}")
     try:
         return C45.from_dict(d)
-    except (KeyError, TypeError, ValueError, AttributeError) as e:
-        raise ModelError(f"{path}: broken tree ({type(e).__name__}: {e})") from None
+    except _BROKEN as e:
+        raise ModelError(f"{path}: broken tree: {_not_in_form(e)}; {_TREE_HINT}") from None
 
 
 def load_model(path: str | os.PathLike | None, rules: Rules) -> ActivityModel:
-    """Read a model saved by :func:`save_model` (``None``: the packaged default)."""
+    """Read a model saved by :func:`save_model` (``None``: the packaged default).
+
+    Raises
+    ------
+    ModelError
+        One line naming the file, what is wrong with it and how to get a model.
+    """
     path = Path(path) if path is not None else default_model_path()
-    d = _read_json(path)
+    d = _read_json(path, "model", _MODEL_HINT)
+    if isinstance(d, dict) and d.get("format") == C45_FORMAT:
+        raise ModelError(f"{path}: a lone C4.5 tree, not a vrdemo activity model; {_MODEL_HINT}")
     if not isinstance(d, dict) or d.get("format") != MODEL_FORMAT:
-        raise ModelError(f"{path}: not a vrdemo activity model")
-    if d.get("version") != 1:
-        raise ModelError(f"{path}: model version {d.get('version')!r} is not supported")
+        raise ModelError(f"{path}: not a vrdemo activity model ({_format_of(d, MODEL_FORMAT)}); "
+                         f"{_MODEL_HINT}")
+    version = d.get("version")
+    if type(version) is not int or version != MODEL_VERSION:
+        said = f"model version {_shown(version)} not supported" if "version" in d else "no 'version' entry"
+        raise ModelError(f"{path}: {said}, this vrdemo reads version {MODEL_VERSION}; "
+                         f"train one with vrdemo train RECORDINGS -o MODEL.json")
     algorithm = d.get("algorithm")
+    if not isinstance(algorithm, str) or algorithm not in ALGORITHMS:
+        raise ModelError(f"{path}: unknown algorithm {_shown(algorithm)} (this vrdemo reads "
+                         f"{', '.join(ALGORITHMS)}); {_MODEL_HINT}")
+    if not isinstance(d.get("trees"), dict):
+        said = "no 'trees' entry" if "trees" not in d else "its 'trees' is not a JSON object"
+        raise ModelError(f"{path}: not a vrdemo model: {said}; {_MODEL_HINT}")
+    features = d.get("features", {})
+    if not isinstance(features, dict):
+        raise ModelError(f"{path}: broken model: its 'features' is not a JSON object; {_MODEL_HINT}")
     trees = {}
+    for scope in SCOPES:
+        td = d["trees"].get(scope)
+        if td is None:
+            trees[scope] = None
+            continue
+        where = f"{path}: broken model: the {_TREE_NAMES.get(scope, scope)} tree"
+        if not isinstance(td, dict):
+            raise ModelError(f"{where} is not a JSON object; {_MODEL_HINT}")
+        if algorithm == "c45" and td.get("format") != C45_FORMAT:
+            raise ModelError(f"{where} is not a C4.5 tree ({_format_of(td, C45_FORMAT)}); "
+                             f"{_MODEL_HINT}")
+        tables = d.get("tables")
+        if algorithm == "cart" and not (isinstance(tables, dict) and scope in tables):
+            raise ModelError(f"{where} has no table (a CART model has a 'tables' entry for each tree); "
+                             f"{_MODEL_HINT}")
+        try:
+            trees[scope] = (C45.from_dict(td) if algorithm == "c45"
+                            else TableTree(scope, tables[scope], td.get("text", "")))
+        except _BROKEN as e:
+            raise ModelError(f"{where}: {_not_in_form(e)}; {_MODEL_HINT}") from None
+        used = features.get(scope)
+        missing = [f for f in FEATURES[scope] if not isinstance(used, list) or f not in used]
+        if missing:
+            raise ModelError(f"{path}: the {_TREE_NAMES.get(scope, scope)} tree was learnt from other attributes "
+                             f"than this vrdemo's ({', '.join(missing)} not in its 'features'); {_MODEL_HINT}")
     try:
-        for scope in SCOPES:
-            td = d["trees"].get(scope)
-            if td is None:
-                trees[scope] = None
-            elif algorithm == "c45":
-                trees[scope] = C45.from_dict(td)
-            elif algorithm == "cart":
-                trees[scope] = TableTree(scope, d["tables"][scope], td.get("text", ""))
-            else:
-                raise ModelError(f"{path}: unknown algorithm {algorithm!r}")
-        for scope in SCOPES:
-            for f in FEATURES[scope]:
-                if trees.get(scope) is not None and f not in d.get("features", {}).get(scope, []):
-                    raise ModelError(f"{path}: model does not use attribute {f!r} ({scope})")
-        model = ActivityModel(trees, algorithm, rules, d.get("info"))
-    except ModelError:
-        raise
-    except (KeyError, TypeError, ValueError, AttributeError) as e:
-        raise ModelError(f"{path}: broken model ({type(e).__name__}: {e})") from None
-    return model
+        return ActivityModel(trees, algorithm, rules, d.get("info"))
+    except _BROKEN:
+        raise ModelError(f"{path}: broken model: its trees are not in the form vrdemo writes; "
+                         f"{_MODEL_HINT}") from None
