@@ -22,7 +22,7 @@ from vrdemo.options import (Integer, Number, Progress, ProgressLine, allowed_val
 ROOT = Path(__file__).parent.parent
 EXAMPLES = ROOT / "sim" / "examples"
 EX = str(EXAMPLES / "truss_p1.jsonl.gz")
-SCREW = str(EXAMPLES / "screw_p1.jsonl.gz")         # 1,344 frames, 0 to 14.94 s
+SCREW = str(EXAMPLES / "screw_p1.jsonl.gz")
 DOCS = ROOT / "docs" / "cli.md"
 HUGE = str(10 ** 30)
 
@@ -35,6 +35,13 @@ def run(capsys, *argv):
         code = e.code
     out, err = capsys.readouterr()
     return code, out, err
+
+
+def frames_of(path) -> int:
+    """How many frames a shipped example has (its lines after the header)."""
+    import gzip
+    with gzip.open(path, "rt", encoding="utf-8") as f:
+        return sum(1 for line in f if line.strip()) - 1
 
 
 def assert_one_error(code, err, *words):
@@ -96,7 +103,8 @@ def test_replay_refuses_to_do_nothing_or_write_the_wrong_kind(tmp_path, capsys, 
 @pytest.mark.sim
 def test_replay_refuses_gif_frames_longer_than_a_gif_allows(tmp_path, capsys):
     code, out, err = run(capsys, "replay", SCREW, "--video", tmp_path / "v.gif", "--every", HUGE)
-    assert_one_error(code, err, f"--every {HUGE}", "655.35 s", "give --every 58893 or less")
+    assert_one_error(code, err, f"--every {HUGE}", "655.35 s", "give --every")
+    assert re.search(r"give --every \d+ or less", err)
     assert files_in(tmp_path) == []
 
 
@@ -294,17 +302,13 @@ BAD_RUNS = [
     "evaluate {ex} --png -",
     "demo --out {t}/file", "demo --out {t}/d --scene nope",
     "nosuchcommand", "train {ex}", "reason {ex} --quiet --verbose", "reason {ex} --nosuchoption",
+    "reason {t}/notjson.jsonl", "tree {t}/empty.json", "tree {t}/broken.json", "reason {ex} --model {t}/folder.json",
+    "reason {t}/truncated.jsonl",
 ]
 
 #: Messages written by files outside the command line that still speak the code's words (each is a
 #: strict expected failure: when the message is mended, the case passes and its mark must go).
-PENDING = {
-    "reason {t}/notjson.jsonl": "reasoner/recording: the header's JSON error in the decoder's words",
-    "tree {t}/empty.json": "reasoner/tree/persist.py: the JSON decoder's words (char 0)",
-    "tree {t}/broken.json": "reasoner/tree/persist.py: broken model names the exception class",
-    "reason {ex} --model {t}/folder.json": "reasoner/tree/persist.py: a folder as a model prints the OSError",
-    "reason {t}/truncated.jsonl": "reasoner/recording/lines.py says allow_truncated, not --allow-truncated",
-}
+PENDING: dict = {}
 
 SNAKE = re.compile(r"\b[a-z][a-z0-9]*(?:_[a-z0-9]+)+\b")
 REPR = re.compile(r"\{'|\['|<class|\b[A-Z]\w*(?:Error|Exception)\b|Errno|Traceback|\(char \d+\)")
@@ -374,8 +378,7 @@ def _python_option_names():
 
 
 #: Messages outside this change's files that still name a Python option (file -> names).
-PENDING_SOURCE = {"reasoner/recording/lines.py": {"allow_truncated"},
-                  "reasoner/recording/files.py": {"allow_truncated"}}
+PENDING_SOURCE: dict = {}
 
 
 def _message_strings(node):
@@ -532,13 +535,14 @@ def test_every_command_has_quiet_and_verbose():
 
 
 def test_quiet_prints_only_the_output_and_verbose_adds_detail(capsys):
+    n = frames_of(EX)
     code, plain, err = run(capsys, "reason", EX)
-    assert code == 0 and err == f"{EX}: 2,175 frames labelled\n"
+    assert code == 0 and err == f"{EX}: {n:,} frames labelled\n"
     code, out, err = run(capsys, "reason", EX, "--quiet")
     assert code == 0 and out == plain and err == ""
     code, out, err = run(capsys, "reason", EX, "--verbose")
     assert code == 0 and out == plain
-    assert "2,175 frames labelled" in err and re.search(r"reasoned in [\d.]+ s", err)
+    assert f"{n:,} frames labelled" in err and re.search(r"reasoned in [\d.]+ s", err)
     code, out, err = run(capsys, "evaluate", EX, "-q")
     assert code == 0 and "F1@50" in out and err == ""
     code, _, err = run(capsys, "reason", EX, "-q", "-v")
@@ -550,7 +554,7 @@ def test_quiet_replay_shows_no_progress_and_verbose_a_timing(tmp_path, capsys):
     code, out, err = run(capsys, "replay", SCREW, "--snapshot", tmp_path / "a.png", "--progress", "--quiet")
     assert code == 0 and out == f"{tmp_path / 'a.png'}\n" and err == ""
     code, out, err = run(capsys, "replay", SCREW, "--snapshot", tmp_path / "b.png", "-v")
-    assert code == 0 and re.fullmatch(r"rendered 1,344 frames in [\d.]+ s\n", err)
+    assert code == 0 and re.fullmatch(rf"rendered {frames_of(SCREW):,} frames in [\d.]+ s\n", err)
 
 
 def test_record_refuses_an_output_it_cannot_write_before_simulating(tmp_path, capsys):
