@@ -103,7 +103,11 @@ class Attributes:
     Per hand (axis 1 follows ``Header.hands``): Moving, ObjectInHand,
     ObjectActedOn, HandState. For two hands: ObjectDistance, Collide-flag,
     Connect-flag, defined only on frames where both hands hold an object
-    (``both_valid``); elsewhere they are False.
+    (``both_valid``); elsewhere they are False. HandState is always the
+    recording's grip; Moving, ObjectActedOn and ObjectDistance are always
+    derived; ObjectInHand, the Collide-flag and the Connect-flag are the
+    recording's where it gives them (``held_given``, ``collide_given``,
+    ``connect_given``) and derived elsewhere. No later stage changes them.
     """
     line: np.ndarray          # (n,) int64
     t: np.ndarray             # (n,) float64
@@ -119,6 +123,17 @@ class Attributes:
     collide: np.ndarray       # (n,) bool: Collide-flag
     connect: np.ndarray       # (n,) bool: Connect-flag
     distance: np.ndarray      # (n,) float64 distance between the held objects, nan when not both_valid
+    # where each attribute came from: given by the recording (True) or derived by the rules
+    # (None: derived everywhere)
+    held_given: np.ndarray | None = None     # (n,) bool: ObjectInHand is the recording's ``held``
+    collide_given: np.ndarray | None = None  # (n,) bool: the Collide-flag is the recording's ``contacts``
+    connect_given: np.ndarray | None = None  # (n,) bool: the Connect-flag is the recording's ``connectable``
+
+    def __post_init__(self):
+        n = len(self.t)
+        for name in ("held_given", "collide_given", "connect_given"):
+            if getattr(self, name) is None:
+                setattr(self, name, np.zeros(n, bool))
 
     def __len__(self) -> int:
         return len(self.t)

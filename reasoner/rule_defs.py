@@ -7,12 +7,13 @@ where the rest of the project takes these names from.
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
+from typing import NamedTuple
 
 from .errors import VrdemoError
 
-__all__ = ["RulesError", "AttributeDef", "ActivityDef", "PrimitiveDef", "PlanDef", "Rules",
-           "SCOPES", "ROLES", "FEATURES", "REQUIRED_THRESHOLDS"]
+__all__ = ["RulesError", "Thresholds", "HandThresholds", "AttributeDef", "ActivityDef", "PrimitiveDef",
+           "PlanDef", "Rules", "SCOPES", "ROLES", "FEATURES", "REQUIRED_THRESHOLDS"]
 
 SCOPES = ("hand", "both")
 #: What an activity does for a plan (see :attr:`ActivityDef.role`).
@@ -22,16 +23,85 @@ FEATURES = {
     "hand": ("Moving", "ObjectInHand", "ObjectActedOn", "HandState"),
     "both": ("Moving", "ObjectDistance", "CollideFlag", "ConnectFlag"),
 }
-REQUIRED_THRESHOLDS = (
-    "speed_window", "speed_on", "speed_off", "angular_on", "angular_off",
-    "acted_on_radius", "approach_speed", "approach_heading", "acted_on_hold", "recede_speed", "grasp_radius",
-    "alpha", "facing_cos", "epsilon_d", "epsilon_cos", "contact_margin", "onset_floor", "onset_max_back", "settle_floor",
-    "rest_shift", "rest_lever",
-)
 
 
 class RulesError(VrdemoError, ValueError):
     """A rules file breaks the rules schema; the message names file and entry."""
+
+
+@dataclass(frozen=True)
+class Thresholds:
+    """The rules' thresholds (``rules/attributes.yaml``, where each says why it has its value).
+
+    SI units: metres, seconds, radians, and cosine distances. Every stage
+    takes them by name from this one object.
+
+    >>> from vrdemo.reasoner.rules import load_rules
+    >>> load_rules().thresholds.alpha
+    0.1
+    """
+    # Moving (table 1): the hand's smoothed speed against on/off thresholds
+    speed_window: float
+    speed_on: float
+    speed_off: float
+    angular_on: float
+    angular_off: float
+    # ObjectActedOn (table 1)
+    acted_on_radius: float
+    approach_speed: float
+    approach_heading: float
+    acted_on_hold: float
+    recede_speed: float
+    # ObjectInHand derived from grips
+    grasp_radius: float
+    # ObjectDistance (table 3)
+    alpha: float
+    facing_cos: float
+    # Connect-flag (equations 1 and 2) and its hysteresis
+    epsilon_d: float
+    epsilon_cos: float
+    epsilon_d_keep: float
+    epsilon_cos_keep: float
+    # Collide-flag and its hysteresis
+    contact_margin: float
+    contact_keep: float
+    # the stage after the trees (reasoner/onsets.py)
+    onset_floor: float
+    onset_max_back: float
+    settle_floor: float
+
+    @classmethod
+    def names(cls) -> tuple[str, ...]:
+        """Every threshold's name, in the order of the fields."""
+        return tuple(f.name for f in fields(cls))
+
+    def as_dict(self) -> dict[str, float]:
+        """The thresholds as a plain mapping (name -> value), for printing and files."""
+        return {n: getattr(self, n) for n in self.names()}
+
+    def hand(self) -> "HandThresholds":
+        """The thresholds of the per-hand kernels, as they take them (:class:`HandThresholds`)."""
+        return HandThresholds(*(getattr(self, n) for n in HandThresholds._fields))
+
+
+class HandThresholds(NamedTuple):
+    """The thresholds the per-hand kernels read, by name (a named tuple, which compiled code takes)."""
+    speed_on: float
+    speed_off: float
+    angular_on: float
+    angular_off: float
+    acted_on_radius: float
+    approach_speed: float
+    approach_heading: float
+    acted_on_hold: float
+    recede_speed: float
+    grasp_radius: float
+
+
+#: Every threshold a rules folder must give (the packaged ``attributes.yaml`` gives them all).
+REQUIRED_THRESHOLDS = Thresholds.names()
+
+
 
 
 @dataclass(frozen=True)
@@ -101,7 +171,7 @@ class PlanDef:
 
 @dataclass(frozen=True)
 class Rules:
-    thresholds: dict
+    thresholds: Thresholds
     attributes: tuple[AttributeDef, ...]
     activities: tuple[ActivityDef, ...]
     sources: tuple[str, ...] = ()

@@ -28,9 +28,9 @@ from typing import Iterable
 import yaml
 
 from .rule_defs import (FEATURES, REQUIRED_THRESHOLDS, ROLES, SCOPES, ActivityDef, AttributeDef, PlanDef,
-                        PrimitiveDef, Rules, RulesError)
+                        PrimitiveDef, Rules, RulesError, Thresholds)
 
-__all__ = ["RulesError", "AttributeDef", "ActivityDef", "PrimitiveDef", "PlanDef", "Rules", "load_rules",
+__all__ = ["RulesError", "Thresholds", "AttributeDef", "ActivityDef", "PrimitiveDef", "PlanDef", "Rules", "load_rules",
            "parse_rules", "packaged_rules", "SCOPES", "ROLES", "FEATURES", "REQUIRED_THRESHOLDS", "packaged_rules_dir"]
 
 
@@ -255,7 +255,7 @@ def parse_rules(docs: list[tuple[str, object]]) -> Rules:
     for a in activities:
         order.setdefault(a.name, None)
     plans = _parse_plans(raw_plans, primitives, all_names)
-    return Rules(thresholds, tuple(attributes.values()), tuple(activities),
+    return Rules(Thresholds(**thresholds), tuple(attributes.values()), tuple(activities),
                  tuple(s for s, _ in docs), extra, tuple(order), primitives, plans)
 
 

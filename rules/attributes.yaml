@@ -13,25 +13,26 @@ thresholds:
   angular_on: 0.60        # rad/s: a hand turning in place (revolving a part) is Moving
   angular_off: 0.30       # rad/s
   # A movement's first frames, while the speed is still rising from rest,
-  # belong to the movement that follows (see reasoner/onsets.py).
-  onset_floor: 0.005      # m/s: below this the speed is rest, not a rising movement
+  # belong to the movement that follows, and its last frames, while the speed
+  # falls to rest, to the movement (see reasoner/onsets.py). Below one floor the
+  # hand is at rest: 15 mm/s, about the 99th percentile of a still hand's
+  # smoothed speed under the simulated people's tracking noise and tremor. On
+  # synthetic movements of known start and end (five speed profiles, 5 to 40 cm,
+  # 0.4 to 1.4 s, three levels of noise; docs/accuracy.md) the labels' starts
+  # and ends then lie within 1 frame of the true ones at the median.
+  onset_floor: 0.015      # m/s: below this the speed is rest, not a rising movement
   onset_max_back: 0.40    # s: how far back before a recognised movement its onset is looked for
-  # A movement's last frames, while its speed still falls to rest, are the movement's.
-  # settle_floor, rest_shift and rest_lever were chosen on the shipped examples
-  # (docs/accuracy.md), not on the held-out recordings.
   settle_floor: 0.015     # m/s: below this the movement has come to rest (a movement's definition may give its own)
-  # A change between two two-hand activities moves to where the pair rests (see
-  # reasoner/rests.py): both hands below speed_off and angular_off.
-  rest_shift: 0.50        # s: how far the change may move
-  # rest_lever: chosen again on the examples re-recorded with the aiming person
-  # (the best mean recall, 97.2 % from 0.1 to 0.45 m; of those, the best precision).
-  rest_lever: 0.45        # m: the pair's speed there is the faster hand's speed plus this times its angular speed
   # ObjectActedOn (table 1: the object the hand approaches, distance -> 0).
   acted_on_radius: 1.00   # m from the hand to the object's box: a reach can start an arm's length away
   approach_speed: 0.02    # m/s the distance must shrink by for the hand to be approaching
-  approach_heading: 0.50  # cosine: the hand heads for the object's centre (within 60 degrees), not past it
+  # cosine: the hand heads for the object's centre (within 60 degrees), not past it; and
+  # ObjectDistance's pair lies within 60 degrees of its own axis, not beside it
+  approach_heading: 0.50
   acted_on_hold: 0.30     # m: a hand that has approached an object and stays this close keeps acting on it
-  recede_speed: 0.05      # m/s: ... unless it moves away from it faster than this
+  # m/s: ... unless it moves away from it faster than this; and two held parts whose
+  # connectors move apart faster than this are not being brought together (ObjectDistance)
+  recede_speed: 0.05
   # ObjectInHand when a recording has no `held` field (spec): the nearest
   # object within this distance of the hand, when the grip closes.
   grasp_radius: 0.10      # m from the hand (its tracked point) to the object's box
@@ -40,7 +41,10 @@ thresholds:
   # ... of the connector pairs that face each other: d_forward (equation 2's
   # first term) below this. 1.0 is forward axes less than 90 degrees apart. A
   # rod lifted beside a node swings its far end past the node's free holes,
-  # pointing across or away from them: near, but not coming together.
+  # pointing across or away from them: near, but not coming together. Nor is a
+  # pair that passes beside its mate (its offset more than acos(approach_heading)
+  # off the pair's axis, unless within epsilon_d) or moves away from it (faster
+  # than recede_speed, from the hands' velocities).
   facing_cos: 1.0
   # Connect-flag (equations 1 and 2), when a recording has no `connectable` field.
   # The shipped parts' holes are 12 mm deep (a node's and the plate's connector
@@ -54,9 +58,19 @@ thresholds:
   # its hole's mouth: with 0.10 the last 20 degrees of every turn into line
   # were connectable. Chosen on the shipped examples (docs/accuracy.md).
   epsilon_cos: 0.03       # d_forward + d_up
+  # A derived Connect-flag, once on, stays on while the pair is within these looser
+  # bounds (hysteresis): tracking noise at the threshold does not flicker it, and a pin
+  # pushed on past a connector that marks the hole's mouth (another application's
+  # parts may put it there) is still connectable. 0.025 m is epsilon_d plus the
+  # shipped holes' 12 mm depth; 0.06 twice epsilon_cos.
+  epsilon_d_keep: 0.025
+  epsilon_cos_keep: 0.06
   # Collide-flag when a recording has no `contacts` field: boxes overlap or
   # are nearer than this.
   contact_margin: 0.005   # m
+  # A derived Collide-flag, once on, stays on while the boxes are nearer than this
+  # (hysteresis): a part turned on its mate with the hand's tremor does not flicker it.
+  contact_keep: 0.008     # m
 attributes:
   - name: Moving
     scope: [hand, both]

@@ -23,11 +23,13 @@ def scene(n, hand_pos, hand_quat=None, grip=None, obj_pos=None, obj_quat=None, *
     return chunk_from_arrays(times(n), hand_pos, hq, g, op, oq, **kw)
 
 
+KEYS = ["moving", "in_hand", "acted_on", "closed", "speed", "angular", "both_valid", "both_moving", "close",
+        "collide", "connect", "distance", "t", "line", "held_given", "collide_given", "connect_given"]
+
+
 def batch(c, size=4096, header=None):
     parts = list(compute_attributes(header or header_record(), split_chunk(c, size), TH))
-    keys = ["moving", "in_hand", "acted_on", "closed", "speed", "angular", "both_valid",
-            "both_moving", "close", "collide", "connect", "distance", "t", "line"]
-    return {k: np.concatenate([getattr(p, k) for p in parts]) for k in keys}
+    return {k: np.concatenate([getattr(p, k) for p in parts]) for k in KEYS}
 
 
 def streaming(c, header=None):
@@ -37,9 +39,7 @@ def streaming(c, header=None):
         out += s.push(f)
     out += s.flush()
     a = stack_frames(out)
-    keys = ["moving", "in_hand", "acted_on", "closed", "speed", "angular", "both_valid",
-            "both_moving", "close", "collide", "connect", "distance", "t", "line"]
-    return {k: getattr(a, k) for k in keys}
+    return {k: getattr(a, k) for k in KEYS}
 
 
 def min_jerk(p0, p1, n):
@@ -248,7 +248,7 @@ def test_parts_without_connectors_are_as_far_apart_as_their_centres():
 def test_derived_collide_flag_is_boxes_nearer_than_contact_margin(gap, touch):
     # the rod (0.02 x 0.02 x 0.30) stands under the node (0.05 cube) with `gap` metres between
     # their faces; no `contacts` field, so the Collide-flag is derived with contact_margin
-    assert TH["contact_margin"] == pytest.approx(0.005)
+    assert TH.contact_margin == pytest.approx(0.005)
     n = 3
     node = np.array([0.4, 0.0, 1.0])
     op = np.zeros((n, 2, 3))
@@ -260,16 +260,20 @@ def test_derived_collide_flag_is_boxes_nearer_than_contact_margin(gap, touch):
     assert a["both_valid"].all() and (a["collide"] == touch).all()
 
 
-@pytest.mark.parametrize("rod_quat,ends,want", [
-    ([0, 0, 0, 1.0], "ab", 0.06),         # end a faces the socket, 6 cm from it: close
-    ([1.0, 0, 0, 0], "ab", 0.306),        # end a 6 cm away but pointing away: end b counts
-    ([1.0, 0, 0, 0], "a", np.nan),        # a rod with end a only: no pair faces, far
+@pytest.mark.parametrize("rod_quat,ends,off,want,close", [
+    ([0, 0, 0, 1.0], "ab", [0, 0, -0.06], 0.06, True),     # end a faces the socket, 6 cm out on its axis: close
+    ([0, 0, 0, 1.0], "ab", [0.06, 0, 0], 0.06, False),     # 6 cm beside the socket, facing it: passing, far
+    ([0, 0, 0, 1.0], "ab", [0.03, 0, -0.052], 0.06, True),  # 30 degrees off the axis: within 60, close
+    ([1.0, 0, 0, 0], "ab", [0.06, 0, 0], 0.306, False),    # end a 6 cm away but pointing away: end b counts
+    ([1.0, 0, 0, 0], "a", [0.06, 0, 0], np.nan, False),    # a rod with end a only: no pair faces, far
 ])
-def test_object_distance_is_between_connectors_that_face_each_other(rod_quat, ends, want):
+def test_object_distance_is_between_connectors_that_face_each_other(rod_quat, ends, off, want, close):
     # a rod end that swings past a free hole, pointing across or away from it, is not
     # near it in table 3's sense: only connector pairs whose forward axes are less than
-    # 90 degrees apart (d_forward < facing_cos) are measured
-    assert TH["facing_cos"] == pytest.approx(1.0)
+    # 90 degrees apart (d_forward < facing_cos) are measured; and a pair that lies beside
+    # its mate, more than acos(approach_heading) off the pair's axis, is passing it, not
+    # coming together
+    assert TH.facing_cos == pytest.approx(1.0) and TH.approach_heading == pytest.approx(0.5)
     n = 30
     node = np.array([0.4, 0.0, 1.0])
     socket = node + [0, 0, -0.025]                   # node_1.c0, forward +z with the node flipped
@@ -277,7 +281,7 @@ def test_object_distance_is_between_connectors_that_face_each_other(rod_quat, en
     end_a = quat_rotate(q, np.array([0, 0, 0.15]))
     op = np.zeros((n, 2, 3))
     op[:, 1] = node
-    op[:, 0] = socket + [0.06, 0, 0] - end_a
+    op[:, 0] = socket + off - end_a
     oq = np.tile([0, 0, 0, 1.0], (n, 2, 1))
     oq[:, 0] = q
     oq[:, 1] = [0, 1.0, 0, 0]
@@ -292,6 +296,81 @@ def test_object_distance_is_between_connectors_that_face_each_other(rod_quat, en
         assert np.isnan(a["distance"]).all()
     else:
         assert np.allclose(a["distance"], want, atol=1e-3)
-    assert (a["close"] == (want < TH["alpha"])).all()
+    assert (a["close"] == close).all()
     for k in a:
         assert np.array_equal(a[k], s[k], equal_nan=True), k
+
+
+def _pin_on_axis(n, s_of_k, up_turn=0.0):
+    """The rod (right hand) with end a on the node's socket axis, ``s_of_k`` (n,) metres out, its up
+    axis turned ``up_turn`` radians (n,) about the axis; the node in the left hand."""
+    node = np.array([0.4, 0.0, 1.0])
+    socket = node + [0, 0, -0.025]
+    op = np.zeros((n, 2, 3))
+    op[:, 1] = node
+    oq = np.tile([0, 0, 0, 1.0], (n, 2, 1))
+    oq[:, 1] = [0, 1.0, 0, 0]
+    turn = np.broadcast_to(np.asarray(up_turn, float), (n,))
+    oq[:, 0] = np.stack([np.zeros(n), np.zeros(n), np.sin(turn / 2), np.cos(turn / 2)], axis=1)
+    end_a = np.array([0, 0, 0.15])
+    op[:, 0] = socket + np.outer(-np.asarray(s_of_k, float), [0, 0, 1]) - end_a
+    hp = np.zeros((n, 2, 3))
+    hp[:, 0], hp[:, 1] = node + [0.0, 0.03, 0.0], op[:, 0]
+    return hp, op, oq
+
+
+def test_a_pair_moving_apart_on_its_axis_is_not_close():
+    # distance -> 0 is what approaching means (table 1's ObjectActedOn, table 3's
+    # ObjectDistance): a pin drawn back out along the socket's axis within alpha, faster
+    # than recede_speed, is not being brought to it
+    n = 180
+    s = np.concatenate([np.full(60, 0.03), np.linspace(0.03, 0.09, 60), np.full(60, 0.09)])
+    hp, op, oq = _pin_on_axis(n, s)
+    c = scene(n, hp, grip=np.ones((n, 2), int), obj_pos=op, obj_quat=oq, held=[(1, 0)] * n)
+    a, st = batch(c), streaming(c)
+    speed = 0.06 / (c.t[119] - c.t[60])
+    assert speed > TH.recede_speed
+    assert a["close"][:45].all() and a["close"][140:].all()      # still, on the axis, within alpha: close
+    assert not a["close"][80:100].any()              # drawn back: not close, though within alpha
+    assert (a["distance"][80:100] < TH.alpha).all()
+    for k in a:
+        assert np.array_equal(a[k], st[k], equal_nan=True), k
+
+
+def test_a_derived_connect_flag_stays_on_within_the_looser_bounds():
+    # hysteresis: the pin turned into line becomes connectable at epsilon_cos, and tracking
+    # noise that turns it back a little (still within epsilon_cos_keep) does not switch it off
+    n = 120
+    th_in = np.arccos(1 - TH.epsilon_cos / 2)        # d_up alone at the threshold
+    turn = np.concatenate([np.linspace(0.6, 0.0, 40), np.zeros(20),
+                           np.full(20, 1.5 * th_in), np.zeros(20), np.full(20, 0.6)])
+    hp, op, oq = _pin_on_axis(n, np.full(n, 0.005), turn)
+    c = scene(n, hp, grip=np.ones((n, 2), int), obj_pos=op, obj_quat=oq, held=[(1, 0)] * n)
+    a, st = batch(c), streaming(c)
+    assert not a["connect"][:20].any()
+    assert a["connect"][45:100].all()                 # on, and kept through the turn back to 1.5x
+    assert not a["connect"][102:].any()               # 0.6 rad out: beyond epsilon_cos_keep
+    assert not a["connect_given"].any()
+    # the same poses with the turn back first: 1.5x the threshold never switches it on
+    fresh = np.concatenate([np.full(60, 1.5 * th_in), np.zeros(60)])
+    hp, op, oq = _pin_on_axis(n, np.full(n, 0.005), fresh)
+    b = batch(scene(n, hp, grip=np.ones((n, 2), int), obj_pos=op, obj_quat=oq, held=[(1, 0)] * n))
+    assert not b["connect"][:60].any() and b["connect"][60:].all()
+    for k in a:
+        assert np.array_equal(a[k], st[k], equal_nan=True), k
+
+
+def test_given_flags_are_written_as_given_and_said_to_be():
+    n = 60
+    hp, op, oq = _pin_on_axis(n, np.full(n, 0.005), np.full(n, 0.6))      # not connectable by geometry
+    given = [frozenset({((1, 0), (0, 0))})] * 30 + [None] * 30             # given, then left out
+    touching = [frozenset()] * 30 + [None] * 30
+    c = scene(n, hp, grip=np.ones((n, 2), int), obj_pos=op, obj_quat=oq, held=[(1, 0)] * 30 + [None] * 30,
+              connectable=given, contacts=touching)
+    a, st = batch(c), streaming(c)
+    assert a["connect"][:30].all() and a["connect_given"][:30].all()
+    assert not a["collide"][:30].any() and a["collide_given"][:30].all()   # given: apart, as given
+    assert not a["connect_given"][30:].any() and not a["collide_given"][30:].any()
+    assert a["held_given"][:30].all() and not a["held_given"][30:].any()
+    for k in a:
+        assert np.array_equal(a[k], st[k], equal_nan=True), k

@@ -118,7 +118,7 @@ def test_the_nearest_connectable_pair_snaps():
              {"id": "node_1", "type": "node", "size": [0.05, 0.05, 0.05],
               "connectors": [{"id": "c0", "pos": [0, 0, 0], "forward": [0, 0, 1], "up": [0, 1, 0]},
                              {"id": "c1", "pos": [0, 0, 0], "forward": [0, 0, 1], "up": [0, 1, 0]}]}]
-    eps = TH["epsilon_d"]
+    eps = TH.epsilon_d
     three[1]["connectors"][1]["pos"] = [0, 0, 0.5 * eps]
     d = JoinDeriver(header_record(objects=three), TH)
     pos = np.array([[0.0, 0.0, -0.15 - 0.2 * eps], [0.0, 0.0, 0.0]])   # rod_1.a 0.2 eps from c0, 0.7 from c1

@@ -34,7 +34,7 @@ def test_user_folder_adds_an_activity_and_overrides_a_threshold(tmp_path):
         "    scope: hand\n"
         "    when: {Moving: NotMove, ObjectInHand: 'Null', ObjectActedOn: Something, HandState: Close}\n")
     r = load_rules([tmp_path])
-    assert r.thresholds["alpha"] == 0.2
+    assert r.thresholds.alpha == 0.2
     assert "Hover" in r.activity_names("hand")
 
 
@@ -194,8 +194,13 @@ def test_min_duration_is_read_per_activity_and_scope(tmp_path):
 
 def test_settle_floor_is_a_hand_movements_own_or_the_thresholds(tmp_path):
     r = load_rules()
-    assert r.activity("PutSomethingSomewhere", "hand").settle_floor == pytest.approx(0.010)
-    assert r.activity("Release", "hand").settle_floor is None            # the threshold's
+    assert r.activity("PutSomethingSomewhere", "hand").settle_floor is None     # the threshold's
+    assert r.activity("Release", "hand").settle_floor is None
+    (tmp_path / "own.yaml").write_text(
+        "activities:\n"
+        "  - {name: Wave, scope: hand, settle_floor: 0.01,\n"
+        "     when: {Moving: Move, ObjectInHand: 'Null', ObjectActedOn: Something, HandState: Close}}\n")
+    assert load_rules([tmp_path]).activity("Wave", "hand").settle_floor == pytest.approx(0.01)
     (tmp_path / "mine.yaml").write_text(
         "activities:\n"
         "  - {name: Nudge, scope: both, settle_floor: 0.01,\n"

@@ -33,8 +33,8 @@ from __future__ import annotations
 
 from .batch import compute_attributes
 from .engine import AttributeEngine
-from .frames import FrameAttributes, FrameInput, frame_inputs, stack_frames
+from .frames import FrameAttributes, FrameInput, empty_attributes, frame_inputs, stack_frames
 from .streaming import StreamingAttributes
 
 __all__ = ["compute_attributes", "StreamingAttributes", "FrameInput", "FrameAttributes",
-           "AttributeEngine", "stack_frames", "frame_inputs"]
+           "AttributeEngine", "stack_frames", "frame_inputs", "empty_attributes"]

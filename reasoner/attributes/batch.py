@@ -70,7 +70,7 @@ class HandTimeline:
             self.Q = tuple(a[cut:] for a in self.Q)
 
 
-def compute_attributes(header: Header, chunks, thresholds: dict,
+def compute_attributes(header: Header, chunks, thresholds,
                        engine: AttributeEngine | None = None):
     """Attributes of every frame of ``chunks`` (an iterable of :class:`Chunk`).
 
@@ -79,7 +79,7 @@ def compute_attributes(header: Header, chunks, thresholds: dict,
     (``engine.snaps``, given or derived) afterwards.
     """
     engine = engine or AttributeEngine(header, thresholds)
-    half_w = engine.th["speed_window"] / 2.0
+    half_w = engine.th.speed_window / 2.0
     tl = HandTimeline(len(header.hands))
     pending: deque[Chunk] = deque()
     for chunk in chunks:
@@ -124,13 +124,14 @@ def batch_chunk(engine: AttributeEngine, tl: HandTimeline, c: Chunk, half_w: flo
         held_in = np.array([h if h is not None else (-1,) * H for h in c.held], np.int64).reshape(n, H)
     held = np.empty((n, H), np.int64)
     kernels.held_run(c.grip.astype(np.int64), held_in, given, dist, engine.derived_held,
-                     engine.prev_grip, th["grasp_radius"], held)
+                     engine.prev_grip, th.grasp_radius, held)
     out.in_hand[:] = held
-    kernels.moving_run(speed, angular, engine.moving, th["speed_on"], th["speed_off"], th["angular_on"],
-                       th["angular_off"], out.moving)
+    out.held_given[:] = given
+    kernels.moving_run(speed, angular, engine.moving, th.speed_on, th.speed_off, th.angular_on,
+                       th.angular_off, out.moving)
     acted_out = np.empty((n, H), np.int64)
-    kernels.acted_on_run(dist, approach, heads, held, engine.acted, th["acted_on_radius"],
-                         th["approach_speed"], th["approach_heading"], th["acted_on_hold"], th["recede_speed"],
+    kernels.acted_on_run(dist, approach, heads, held, engine.acted, th.acted_on_radius,
+                         th.approach_speed, th.approach_heading, th.acted_on_hold, th.recede_speed,
                          acted_out)
     out.acted_on[:] = acted_out
     out.both_moving[:] = out.moving.any(axis=1)
@@ -157,7 +158,7 @@ def batch_chunk(engine: AttributeEngine, tl: HandTimeline, c: Chunk, half_w: flo
                     keys.append(key)
                     rows.append(k)
     if rows:
-        engine.pairs.fill_rows(out, rows, keys, c.obj_pos, A, c.contacts, c.connectable)
+        engine.pairs.fill_rows(out, rows, keys, engine.frame_index, c.obj_pos, A, vel, c.contacts, c.connectable)
     engine.before = (tuple(c.grip[-1].tolist()), tuple(held_l[-1]), c.obj_pos[-1].copy(),
                      c.obj_quat[-1].copy(), c.connectable[-1])
     engine.frame_index += n

@@ -116,8 +116,8 @@ class AttributeEngine:
     recogniser has given them out already).
     """
 
-    def __init__(self, header: Header, thresholds: dict):
-        self.th = dict(thresholds)
+    def __init__(self, header: Header, thresholds):
+        self.th = thresholds
         self.geo = Geometry(header)
         H = len(header.hands)
         self.H = H

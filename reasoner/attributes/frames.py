@@ -72,6 +72,9 @@ class FrameAttributes:
     collide: bool = False
     connect: bool = False
     distance: float = math.nan
+    held_given: bool = False
+    collide_given: bool = False
+    connect_given: bool = False
 
 
 def empty_attributes(n: int, H: int) -> Attributes:
@@ -81,7 +84,8 @@ def empty_attributes(n: int, H: int) -> Attributes:
         in_hand=np.full((n, H), -1, np.int32), acted_on=np.full((n, H), -1, np.int32),
         closed=np.zeros((n, H), bool), speed=np.zeros((n, H)), angular=np.zeros((n, H)),
         both_valid=np.zeros(n, bool), both_moving=np.zeros(n, bool), close=np.zeros(n, bool),
-        collide=np.zeros(n, bool), connect=np.zeros(n, bool), distance=np.full(n, np.nan))
+        collide=np.zeros(n, bool), connect=np.zeros(n, bool), distance=np.full(n, np.nan),
+        held_given=np.zeros(n, bool), collide_given=np.zeros(n, bool), connect_given=np.zeros(n, bool))
 
 
 def stack_frames(frames: list[FrameAttributes]) -> Attributes:
@@ -95,4 +99,5 @@ def stack_frames(frames: list[FrameAttributes]) -> Attributes:
         out.closed[k], out.speed[k], out.angular[k] = f.closed, f.speed, f.angular
         out.both_valid[k], out.both_moving[k], out.close[k] = f.both_valid, f.both_moving, f.close
         out.collide[k], out.connect[k], out.distance[k] = f.collide, f.connect, f.distance
+        out.held_given[k], out.collide_given[k], out.connect_given[k] = f.held_given, f.collide_given, f.connect_given
     return out

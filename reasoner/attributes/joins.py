@@ -53,13 +53,13 @@ class JoinDeriver:
     ----------
     header : Header
         The recording's objects and their connectors.
-    thresholds : dict
+    thresholds : Thresholds
         The rules' thresholds (``epsilon_d``, ``epsilon_cos``).
     """
 
-    def __init__(self, header: Header, thresholds: dict):
-        self.eps_d = float(thresholds["epsilon_d"])
-        self.eps_cos = float(thresholds["epsilon_cos"])
+    def __init__(self, header: Header, thresholds):
+        self.eps_d = float(thresholds.epsilon_d)
+        self.eps_cos = float(thresholds.epsilon_cos)
         owner, local, self.names, self.index = [], [], [], {}
         for i, o in enumerate(header.objects):
             for j, c in enumerate(o.connectors):

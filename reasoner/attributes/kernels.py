@@ -18,6 +18,8 @@ and divisions follow numpy's rules, never raising).
 """
 from __future__ import annotations
 
+from .. import _numba_cache  # noqa: F401  (first: numba's cache folder, see there)
+
 import math
 
 import numpy as np
@@ -156,16 +158,23 @@ def _aligned(world, a, b, eps_cos):
 
 
 @njit(cache=True, error_model="numpy")
-def pair_geometry(obj_pos, axes, conn_obj, conn_local, side, eps_d, eps_cos, facing, distance, connect):
-    """ObjectDistance's distance and the Connect-flag between two sub-assemblies.
+def pair_geometry(obj_pos, axes, conn_obj, conn_local, side, eps_d, eps_cos, eps_d_keep, eps_cos_keep, facing,
+                  distance, offset, inline, connect, connect_keep):
+    """ObjectDistance's geometry and the Connect-flag's two tests between two sub-assemblies.
 
     obj_pos (F, O, 3), axes (F, O, 3, 3); connector c belongs to object
     ``conn_obj[c]``, has local position, forward and up ``conn_local[c]``
     (3, 3) and is on ``side[c]`` (0: the left hand's assembly, 1: the right's).
-    Fills distance (F,): that of the nearest cross pair of connectors that face
-    each other (d_forward below ``facing``), NaN when no pair does; and
-    connect (F,): some cross pair within ``eps_d`` whose cosine distances of
-    forward and up (equation 2) add up to under ``eps_cos``.
+    Fills, per frame, for the nearest cross pair of connectors that face each
+    other (d_forward below ``facing``): distance (F,), NaN when no pair does;
+    offset (F, 3), the unit vector from its right-hand connector to its
+    left-hand one (zero when they coincide); inline (F,), how nearly that
+    offset lies along the pair's axis (the absolute cosine between the offset
+    and the sum of their forward axes; 1 when they coincide). And connect (F,):
+    some cross pair within ``eps_d`` whose cosine distances of forward and up
+    (equation 2) add up to under ``eps_cos``; connect_keep (F,): the same with
+    ``eps_d_keep`` and ``eps_cos_keep`` (the looser thresholds a connectable
+    pair stays connectable within).
     """
     F = obj_pos.shape[0]
     C = conn_obj.shape[0]
@@ -173,7 +182,10 @@ def pair_geometry(obj_pos, axes, conn_obj, conn_local, side, eps_d, eps_cos, fac
     for f in range(F):
         _connectors_world(obj_pos[f], axes[f], conn_obj, conn_local, world)
         best = math.inf
+        ba = -1
+        bb = -1
         hit = False
+        keep = False
         for a in range(C):
             if side[a] != 0:
                 continue
@@ -181,14 +193,36 @@ def pair_geometry(obj_pos, axes, conn_obj, conn_local, side, eps_d, eps_cos, fac
                 if side[b] != 1:
                     continue
                 d = _centre_distance(world, a, b)
-                if d < best or d < eps_d:      # equation 2's forward term once, for both tests
+                if d < best or d < eps_d_keep:      # equation 2's forward term once, for every test
                     fd = _forward_distance(world, a, b)
                     if d < best and fd < facing:
                         best = d
-                    if d < eps_d and fd + _up_distance(world, a, b) < eps_cos:
-                        hit = True
+                        ba = a
+                        bb = b
+                    if d < eps_d_keep:
+                        cd = fd + _up_distance(world, a, b)
+                        if cd < eps_cos_keep:
+                            keep = True
+                        if d < eps_d and cd < eps_cos:
+                            hit = True
         distance[f] = best if best < math.inf else math.nan
+        offset[f, 0] = 0.0
+        offset[f, 1] = 0.0
+        offset[f, 2] = 0.0
+        inline[f] = 1.0
+        if ba >= 0 and best > 0.0:
+            ax, ay, az = (world[ba, 1, 0] + world[bb, 1, 0], world[ba, 1, 1] + world[bb, 1, 1],
+                          world[ba, 1, 2] + world[bb, 1, 2])
+            na = math.sqrt(ax * ax + ay * ay + az * az)
+            ox, oy, oz = (world[ba, 0, 0] - world[bb, 0, 0], world[ba, 0, 1] - world[bb, 0, 1],
+                          world[ba, 0, 2] - world[bb, 0, 2])
+            offset[f, 0] = ox / best
+            offset[f, 1] = oy / best
+            offset[f, 2] = oz / best
+            if na > 0.0:
+                inline[f] = abs(ox * ax + oy * ay + oz * az) / (best * na)
         connect[f] = hit
+        connect_keep[f] = keep or hit
 
 
 @njit(cache=True, error_model="numpy")
@@ -318,12 +352,12 @@ def frame_state(grip, held_in, given, DA, SA, derived, prev_grip, held, acted, m
 
     ObjectInHand (``held_step``), ObjectActedOn (``acted_on_step``) and Moving
     with hysteresis; DA (3, 1, H, O) distance, approach and heading, SA (2, 1, H) speed
-    and angular speed; ``th``: speed on/off, angular on/off, acted-on radius,
-    approach speed, hold, recede speed, grasp radius, approach heading.
+    and angular speed; ``th`` the rules' :class:`~vrdemo.reasoner.rule_defs.HandThresholds`.
     """
-    held_step(grip, held_in, given, DA[0, 0], derived, prev_grip, th[8], held)
-    acted_on_step(DA[0, 0], DA[1, 0], DA[2, 0], held, acted, th[4], th[5], th[9], th[6], th[7])
-    moving_step(SA[0, 0], SA[1, 0], moving, th[0], th[1], th[2], th[3])
+    held_step(grip, held_in, given, DA[0, 0], derived, prev_grip, th.grasp_radius, held)
+    acted_on_step(DA[0, 0], DA[1, 0], DA[2, 0], held, acted, th.acted_on_radius, th.approach_speed,
+                  th.approach_heading, th.acted_on_hold, th.recede_speed)
+    moving_step(SA[0, 0], SA[1, 0], moving, th.speed_on, th.speed_off, th.angular_on, th.angular_off)
 
 
 @njit(cache=True, error_model="numpy")

@@ -13,10 +13,12 @@ from collections import deque
 import numpy as np
 
 from ..records import Header
+from ..rule_defs import HandThresholds
 from . import kernels, speeds
 from .engine import AttributeEngine
 from .frames import FrameAttributes, FrameInput
 from .joins import releases
+from .pairs import PairFrames
 
 __all__ = ["StreamingAttributes"]
 
@@ -33,10 +35,10 @@ class StreamingAttributes:
 
     _CAP = 1024
 
-    def __init__(self, header: Header, thresholds: dict):
+    def __init__(self, header: Header, thresholds):
         _warm_up()                     # no compilation pause on the first live frame
         self.engine = AttributeEngine(header, thresholds)
-        self.half_w = self.engine.th["speed_window"] / 2.0
+        self.half_w = self.engine.th.speed_window / 2.0
         H, O = len(header.hands), len(header.objects)
         self._alloc_ring(self._CAP, H)
         self._n = 0                     # frames held in the ring arrays
@@ -64,20 +66,17 @@ class StreamingAttributes:
         self._closed = (False,) * H                # HandState of that grip
         self._given = None                         # the held last copied into _held_in (None: not yet)
         th = self.engine.th
-        self._th = np.array([th[k] for k in ("speed_on", "speed_off", "angular_on", "angular_off",
-                                             "acted_on_radius", "approach_speed", "acted_on_hold",
-                                             "recede_speed", "grasp_radius", "approach_heading")],
-                              np.float64)
-        self._pd, self._pc, self._pl = np.empty(1), np.empty(1, np.bool_), np.empty(1, np.bool_)
-        self._alpha = th["alpha"]
+        self._th = th.hand()                        # the per-hand kernels' thresholds, by name
+        self._pf = PairFrames.empty(1)
 
     def _pair(self, fa, key, f, A):
         """Two-hand attributes of one frame: :meth:`.pairs.PairStage.fill` on it."""
-        pd, pc, pl = self._pd, self._pc, self._pl
-        self.engine.pairs.fill(key, f.obj_pos[None], A, [f.contacts], [f.connectable], pd, pc, pl)
-        distance = float(pd[0])
-        fa.both_valid, fa.distance = True, distance
-        fa.close, fa.collide, fa.connect = distance < self._alpha, bool(pl[0]), bool(pc[0])
+        r = self._pf
+        self.engine.pairs.fill(key, (self.engine.frame_index,), f.obj_pos[None], A, self._vel, [f.contacts],
+                               [f.connectable], r)
+        fa.both_valid, fa.distance = True, float(r.distance[0])
+        fa.close, fa.collide, fa.connect = bool(r.close[0]), bool(r.collide[0]), bool(r.connect[0])
+        fa.collide_given, fa.connect_given = bool(r.collide_given[0]), bool(r.connect_given[0])
 
     def _alloc_ring(self, cap, H):
         # the ring of prefix sums, packed so that a frame's kernels take few arguments:
@@ -156,7 +155,7 @@ class StreamingAttributes:
         held, acted = self._HA.tolist()
         moving = tuple(self._moving.tolist())
         fa = FrameAttributes(f.line, t, moving, tuple(held), tuple(acted), self._closed,
-                             tuple(speed), tuple(angular), False, any(moving))
+                             tuple(speed), tuple(angular), False, any(moving), held_given=given)
         pk = e.pairs.key(held)
         if pk is not None:
             self._pair(fa, pk, f, A)
@@ -193,10 +192,12 @@ def _warm_up():
     ring_push(0, 0.0, np.zeros((H, 3)), q.copy(), R, RP, RQ, np.zeros(1), np.ones((H, 12)), False)
     mi = np.full(H, -1, np.int64)
     frame_state(np.zeros(H, np.int64), mi.copy(), False, np.zeros((3, 1, H, O)), np.zeros((2, 1, H)),
-                mi.copy(), np.zeros(H, np.int64), mi.copy(), mi.copy(), np.zeros(H, np.bool_), np.zeros(10))
+                mi.copy(), np.zeros(H, np.int64), mi.copy(), mi.copy(), np.zeros(H, np.bool_),
+                HandThresholds(*([0.0] * len(HandThresholds._fields))))
     pair_geometry(np.zeros((1, 2, 3)), object_axes(np.repeat(q, 2, 0))[None],
                   np.array([0, 1], np.int64), np.zeros((2, 3, 3)), np.array([0, 1], np.int64),
-                  0.1, 0.1, 1.0, np.empty(1), np.empty(1, np.bool_))
+                  0.1, 0.1, 0.2, 0.2, 1.0, np.empty(1), np.empty((1, 3)), np.empty(1), np.empty(1, np.bool_),
+                  np.empty(1, np.bool_))
     pair_distance(np.zeros((1, 2, 3)), 0, 1, np.empty(1), np.empty(1, np.bool_))
     nearest_connectable(np.zeros((2, 3)), object_axes(np.repeat(q, 2, 0)), np.array([0, 1], np.int64),
                         np.zeros((2, 3, 3)), np.array([True, False]), 0.1, 0.1, np.empty(2, np.int64))

@@ -11,15 +11,15 @@ pytestmark = pytest.mark.sim
 
 def test_the_rules_values():
     rules = load_rules()
-    assert load_thresholds() == {k: rules.thresholds[k] for k in WORLD_THRESHOLDS}
-    assert load_thresholds()["grasp_radius"] == rules.thresholds["grasp_radius"]
+    assert load_thresholds() == {k: getattr(rules.thresholds, k) for k in WORLD_THRESHOLDS}
+    assert load_thresholds()["grasp_radius"] == rules.thresholds.grasp_radius
 
 
 def test_a_users_rules_folder_changes_them(tmp_path):
     (tmp_path / "t.yaml").write_text("thresholds: {grasp_radius: 0.07, epsilon_d: 0.03}\n")
     thr = load_thresholds(load_rules([tmp_path]))
     assert thr["grasp_radius"] == 0.07 and thr["epsilon_d"] == 0.03
-    assert load_thresholds()["grasp_radius"] == load_rules().thresholds["grasp_radius"]   # not cached over
+    assert load_thresholds()["grasp_radius"] == load_rules().thresholds.grasp_radius   # not cached over
 
 
 def test_a_copy_each_time():
@@ -32,7 +32,7 @@ def test_demonstrations_default_to_the_rules_and_the_scenes_cubes(tmp_path):
     from vrdemo.sim.humans import demonstrate
     from vrdemo.sim.scene import load_scene
     demo = demonstrate(load_scene("screw"), 1, 0)
-    assert demo.thresholds["grasp_radius"] == load_rules().thresholds["grasp_radius"]
+    assert demo.thresholds["grasp_radius"] == load_rules().thresholds.grasp_radius
     src = (load_scene("screw").path)
     text = open(src).read().replace("ccc_size: 0.02", "ccc_size: 0.05")
     assert "ccc_size: 0.05" in text
