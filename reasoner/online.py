@@ -2,16 +2,14 @@
 
 The streaming counterpart of :func:`~.pipeline.reason`, for a recogniser
 running beside a headset or a robot: attributes (streaming form), the
-compiled trees (table look-ups), the onset refinement, the pair's rests and
-the segmenter, one frame at a time. A frame's labels come out
-``speed_window / 2 + onset_max_back + 2 * rest_shift`` seconds after it went
-in: the centred speed window needs that much of the future, a movement's
-first frames are only known to be its onset once the movement is
-recognised, and a change of two-hand activity moves to the pair's rest
-within ``rest_shift`` either way (:mod:`.rests`). The labels, the hand attributes
-(as the onset stage rewrote them: every label true of its frame's
-attributes, :mod:`.onsets`) and the segments are the same as
-:func:`~.pipeline.reason` gives for the whole recording.
+compiled trees (table look-ups), the onset refinement and the segmenter,
+one frame at a time. A frame's labels come out ``speed_window / 2 +
+onset_max_back`` seconds after it went in: the centred speed window needs
+that much of the future, and a movement's first frames are only known to be
+its onset once the movement is recognised. The labels, the hand attributes
+(as the attribute stage made them), which labels the onset stage refined and
+the segments are the same as :func:`~.pipeline.reason` gives for the whole
+recording.
 """
 from __future__ import annotations
 
@@ -20,7 +18,7 @@ from typing import NamedTuple
 
 from .attributes import FrameInput, StreamingAttributes, frame_inputs
 from .onsets import OnsetRefiner
-from .rests import RestRefiner, pair_rest
+from .pipeline import REFINED_BY
 from .records import Chunk, Header, Segment
 from .segments import Segmenter
 from .tree import ActivityModel, both_code, hand_code
@@ -29,12 +27,14 @@ __all__ = ["OnlineRecogniser", "FrameLabels", "FrameInput"]
 
 
 class FrameLabels(NamedTuple):
-    """The activities of one frame and the hand attributes they are true of.
+    """The activities of one frame, its hand attributes, and which labels a later stage decided.
 
     A named tuple: made once per frame, so it must be cheap. The hand
-    attributes are the frame's as the onset stage left them (a frame it gave
-    to a movement moves, and acts on the movement's object where the
-    movement's definition needs one), as the batch pipeline writes them.
+    attributes are the frame's as the attribute stage made them, as the
+    batch pipeline writes them; ``refined`` says, per hand and then for the
+    two-hand channel, the stage that gave the frame its label
+    (:data:`~.pipeline.REFINED_BY`), or None where the label is the
+    definitions' of the frame's attributes.
     """
     line: int
     t: float
@@ -44,6 +44,7 @@ class FrameLabels(NamedTuple):
     in_hand: tuple          # per hand: the object index in hand, -1 Null
     acted_on: tuple         # per hand: the object index acted on, -1 Null
     closed: tuple           # per hand: HandState is Close
+    refined: tuple          # per hand: the refining stage's name, or None
 
 
 # FrameLabels(...) runs the named tuple's generated __new__, a Python function that binds each field
@@ -52,7 +53,7 @@ _labels = tuple.__new__
 
 
 class OnlineRecogniser:
-    """Streaming attributes, trees, onsets, the pair's rests and segments of one recording, frame by frame.
+    """Streaming attributes, trees, onsets and segments of one recording, frame by frame.
 
     ``min_frames`` > 1 smooths the segments as :func:`~.pipeline.reason`
     does (each segment then comes out up to that many frames later).
@@ -67,8 +68,8 @@ class OnlineRecogniser:
     >>> rod = np.array([[0.5, 0.0, 0.8]])
     >>> out = [rec.push(FrameInput(i / 90, hands, upright, (0, 0), rod, upright[:1])) for i in range(270)]
     >>> labels, segments = rec.flush()
-    >>> sum(len(lab) for lab, _ in out), len(labels)      # a frame comes out 140 frames after it went in
-    (130, 140)
+    >>> sum(len(lab) for lab, _ in out), len(labels)      # a frame comes out 50 frames after it went in
+    (220, 50)
     >>> labels[-1].hands, [(s.channel, s.activity, s.frames) for s in segments]
     (('Idle', 'Idle'), [('left', 'Idle', 270), ('right', 'Idle', 270)])
     """
@@ -81,10 +82,7 @@ class OnlineRecogniser:
         self.both_table = model.code_tables["both"].tolist()
         self.names = model.classes + [None]     # code -1 (no activity) picks None
         self.onsets = OnsetRefiner.from_rules(model.rules, model.classes, header.rate_hz, len(header.hands))
-        self.rests = RestRefiner.from_rules(model.rules, model.classes, header.rate_hz)
-        self.th = model.rules.thresholds
-        self.held: deque = deque()        # frames waiting for their onset decision
-        self.resting: deque = deque()     # frames waiting for their two-hand label's rest decision
+        self.held: deque = deque()        # frames waiting for their onset decision, with the trees' codes
 
     @property
     def snaps(self) -> list[dict]:
@@ -108,26 +106,14 @@ class OnlineRecogniser:
             bc = -1
         return hc, bc, rows, a.speed
 
-    def _onset_done(self, a, bc, hc, attrs):
-        """A frame the onset stage has finished: its two-hand label, into the rest stage."""
-        mv, ih, ao, cl = attrs
-        if type(attrs) is not tuple:
-            # Rewritten by the onset stage (or flushed): lists. Where it made a hand move, the
-            # pair's Moving is its hands' (either moves). A frame it left is still the attribute
-            # stage's tuples, whose pair's Moving is its hands' already.
-            mv, ih, ao, cl = tuple(mv), tuple(ih), tuple(ao), tuple(cl)
-            if a.both_valid and any(mv) != a.both_moving:
-                bc = self.both_table[both_code(True, a.close, a.collide, a.connect)]
-        self.resting.append((a, hc, mv, ih, ao, cl))
-        rest, speed = pair_rest(a.speed, a.angular, self.th)
-        return self.rests.push(bc, speed, rest, (a.close, a.collide, a.connect))
-
-    def _finish(self, bc) -> tuple[FrameLabels, list[Segment]]:
-        a, hc, mv, ih, ao, cl = self.resting.popleft()
-        segs = self.seg.push(a.t, hc, bc, ih, ao)
+    def _finish(self, a, bc, hd, hc) -> tuple[FrameLabels, list[Segment]]:
+        """A frame the onset stage has finished: its hand codes ``hc``, the trees' ``hd`` and ``bc``."""
+        segs = self.seg.push(a.t, hc, bc, a.in_hand, a.acted_on)
         names = self.names
+        by = REFINED_BY["hand"]
+        refined = tuple([by if x != y else None for x, y in zip(hc, hd)])
         return _labels(FrameLabels, (a.line, a.t, tuple([names[c] for c in hc]), names[bc],
-                                     mv, ih, ao, cl)), segs
+                                     a.moving, a.in_hand, a.acted_on, a.closed, refined)), segs
 
     def _run(self, attrs, flush: bool):
         labels, segs = [], []
@@ -137,21 +123,14 @@ class OnlineRecogniser:
         final = []                        # hand codes and attributes of the frames whose onsets are known
         for a in attrs:
             hc, bc, at, sp = self._codes(a)
-            self.held.append((a, bc))
+            self.held.append((a, bc, hc))
             done = onsets.push(hc, sp, at)
             if done is not None:
                 final.append(done)
         if flush:
             final += onsets.flush_frames()
-        done = []                         # the two-hand codes of the frames whose rests are known
-        for codes, at in final:
-            d = self._onset_done(*self.held.popleft(), codes, at)
-            if d is not None:
-                done.append(d[0])
-        if flush:
-            done += [c for c, _ in self.rests.flush_frames()]
-        for bc in done:
-            lab, s = self._finish(bc)
+        for codes, _ in final:
+            lab, s = self._finish(*self.held.popleft(), codes)
             labels.append(lab)
             segs += s
         return labels, segs

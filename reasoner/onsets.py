@@ -9,33 +9,16 @@ movement has begun. Once the movement is recognised, the frames just before
 it whose speed was already rising towards it are relabelled: walking back
 from the onset, while the speed keeps falling and stays above ``floor``.
 
-A relabelled frame's attributes are rewritten with its label, so that every
-written label is true of its frame's written attributes (the frames CSV, the
-RDF facts, the segments: all take the attributes from this stage). What a
-frame takes follows from the rules (:func:`onset_takes`), never from an
-activity's name:
-
-* Moving becomes Move: this is the rule's own claim, the movement has begun
-  (its speed was rising above the floor);
-* every other hand attribute that the movement's definition names and the
-  frame does not meet takes the definition's value, an object (ObjectInHand,
-  ObjectActedOn: Something) the object of the movement's first recognised
-  frame. A frame relabelled Reach thus acts on the object the Reach acts on,
-  as Reach's definition (ObjectActedOn Something) requires.
-
-The pair's Moving is its hands' (either moves), so where a hand now moves the
-two-hand attributes change too, and the batch pipeline and the online
-recogniser take the model's two-hand label of them (:func:`with_hand_attributes`
-sets the pair's Moving; a pause far apart that a hand leaves is then no
-two-hand Idle). Why: the facts type every frame with its activity class, and
-a label its attributes contradict makes the ontology inconsistent (HermiT
-judges every example's facts, tests/test_facts_consistency.py).
-
-The attributes are those of paper table 1 in the rows of :data:`HAND_FIELDS`,
-an array ``(frames, 4, hands)`` of ints (Moving and HandState 0/1, the
-objects an index, -1 Null): :func:`hand_attributes` makes it from an
-:class:`~.records.Attributes` chunk and :func:`with_hand_attributes` puts it
-back.
+The stage changes labels only. The frames CSV and the facts write every
+frame's attributes as the attribute stage made them, and say which frames'
+labels this stage gave (``left_refined_by``, ``vr:refinedBy``): a frame's
+type in the facts is the activity its attributes define, so a relabelled
+frame never contradicts its attributes. While it walks back, the stage keeps
+its own copy of the frames' attributes, in which a relabelled frame takes
+what its label's definition names (:func:`onset_takes`: Moving Move, and the
+movement's object where the definition needs one); that copy is what lets a
+walk go on through frames it has already relabelled, and it never leaves the
+stage.
 
 The end of a movement is the mirror image: a minimum-jerk movement comes to
 rest as smoothly as it set off, and its last frames are slower than the
@@ -75,7 +58,7 @@ attributes.
 """
 from __future__ import annotations
 
-from dataclasses import replace
+from . import _numba_cache  # noqa: F401  (first: numba's cache folder, see there)
 
 import numpy as np
 from numba import njit
@@ -86,7 +69,7 @@ from .rules import FEATURES, Rules
 from .tree import pattern_bits
 
 __all__ = ["HAND_FIELDS", "onset_pairs", "onset_takes", "onset_step", "onset_run", "OnsetRefiner",
-           "refine_onsets", "hand_attributes", "with_hand_attributes"]
+           "refine_onsets", "hand_attributes"]
 
 #: The hand attributes in the rows of the stage's attribute arrays: (attribute, Attributes field).
 HAND_FIELDS = tuple(zip(FEATURES["hand"], ("moving", "in_hand", "acted_on", "closed")))
@@ -98,15 +81,6 @@ _HANDSTATE_ROW = [f for _, f in HAND_FIELDS].index("closed")
 def hand_attributes(a: Attributes) -> np.ndarray:
     """The hand attributes of a chunk as the stage takes them: ``(n, 4, H)`` int64, rows :data:`HAND_FIELDS`."""
     return np.stack([getattr(a, f) for _, f in HAND_FIELDS], axis=1).astype(np.int64)
-
-
-def with_hand_attributes(a: Attributes, attrs: np.ndarray) -> Attributes:
-    """The chunk ``a`` with its hand attributes replaced by ``attrs`` (as :func:`hand_attributes`).
-
-    The pair's Moving follows the hands' (either moves, as the attributes define it).
-    """
-    fields = {f: attrs[:, k].astype(getattr(a, f).dtype) for k, (_, f) in enumerate(HAND_FIELDS)}
-    return replace(a, **fields, both_moving=fields["moving"].any(axis=1))
 
 
 def onset_pairs(rules: Rules, classes: list[str]) -> dict[int, set[int]]:
@@ -309,8 +283,8 @@ class OnsetRefiner:
         th = rules.thresholds
         defs = {a.name: a for a in rules.activities_for("hand")}
         settle = {i: (defs[c].settle_floor if c in defs and defs[c].settle_floor is not None
-                      else th["settle_floor"]) for i, c in enumerate(classes)}
-        return cls(onset_pairs(rules, classes), th["onset_floor"], int(round(th["onset_max_back"] * rate_hz)),
+                      else th.settle_floor) for i, c in enumerate(classes)}
+        return cls(onset_pairs(rules, classes), th.onset_floor, int(round(th.onset_max_back * rate_hz)),
                    hands, onset_takes(rules, classes), settle)
 
     def push_chunk(self, codes, speed, attrs) -> tuple[np.ndarray, np.ndarray]:

@@ -3,12 +3,17 @@
 The batch form of the stages, chunk by chunk: the attributes
 (:func:`~.attributes.compute_attributes`), the trees' labels
 (:meth:`~.model.ActivityModel.label_codes`), the onsets
-(:class:`~.onsets.OnsetRefiner`), the pair's rests
-(:class:`~.rests.RestRefiner`) and the segments
+(:class:`~.onsets.OnsetRefiner`) and the segments
 (:class:`~.segments.Segmenter`). The online recogniser
 (:mod:`.online`) runs the same stages one frame at a time. The recording is
 streamed (memory stays bounded however long it is); only per-frame activity
 codes and object indices (a few bytes a frame) are kept, for the result.
+
+The attributes are written as the attribute stage made them: what the
+recording gives, as given, and the rest as the rules derive it. A frame's
+label is the trees' (its attributes' activity, by the definitions) unless a
+later stage gave it another, and then the frames CSV and the facts say which
+stage (:data:`REFINED_BY`).
 """
 from __future__ import annotations
 
@@ -22,14 +27,18 @@ import numpy as np
 
 from .atomic import AtomicFile
 from .attributes import AttributeEngine, compute_attributes
-from .onsets import HAND_FIELDS, OnsetRefiner, hand_attributes, with_hand_attributes
-from .rests import PAIR_FLAGS, RestRefiner, pair_flags, pair_rest, with_pair_flags
+from .onsets import OnsetRefiner, hand_attributes
 from .tree import ActivityModel
 from .recording import open_recording
 from .records import Header, ReadReport, Segment
 from .segments import Segmenter, sort_segments
 
-__all__ = ["ReasonResult", "reason", "FRAME_COLUMNS", "recording_id"]
+__all__ = ["ReasonResult", "reason", "FRAME_COLUMNS", "REFINED_BY", "recording_id"]
+
+#: The stage that may give a frame another label than the definitions give its attributes (the
+#: trees' label), per kind of channel: a hand's movement's onset and end (:mod:`.onsets`). The
+#: two-hand channel's labels are the trees'.
+REFINED_BY = {"hand": "onsets"}
 
 
 def recording_id(path) -> str:
@@ -50,13 +59,14 @@ class ReasonResult:
     line: np.ndarray                 # (n,)
     hand_codes: np.ndarray           # (n, H) index into classes
     both_codes: np.ndarray           # (n,) index into classes, -1: none
-    in_hand: np.ndarray              # (n, H) object index, -1: none (as the onset stage wrote it)
-    acted_on: np.ndarray             # (n, H) likewise
+    in_hand: np.ndarray              # (n, H) object index, -1: none (ObjectInHand as given or derived)
+    acted_on: np.ndarray             # (n, H) likewise (ObjectActedOn)
     segments: list[Segment]
     snaps: list[dict]
     truth: dict | None = None        # channel -> list of activity name or None, when present
     source: str = ""
     withdrawn: list[dict] = field(default_factory=list)   # joins derived, then withdrawn (:mod:`.attributes.engine`)
+    hand_defined: np.ndarray | None = None   # (n, H) the trees' hand codes (the definitions'), before the onsets
 
     @property
     def frames(self) -> int:
@@ -73,16 +83,28 @@ class ReasonResult:
         names = self.classes + [None]
         return [names[c] for c in codes.tolist()]
 
+    def refined(self, channel: str) -> list:
+        """Per frame of one channel: the stage that gave the frame its label (:data:`REFINED_BY`),
+        or None where the label is the definitions' (the trees' label of its attributes)."""
+        if channel not in self.header.hands or self.hand_defined is None:
+            return [None] * self.frames
+        k = self.header.hands.index(channel)
+        by = REFINED_BY["hand"]
+        return [by if x else None for x in (self.hand_codes[:, k] != self.hand_defined[:, k]).tolist()]
+
 
 FRAME_COLUMNS = ["t", "left", "right", "both", "line"]
+#: Where a frame's value of an attribute came from, in the frames CSV's ``*_source`` columns.
+GIVEN, DERIVED = "given", "derived"
 
 
 def _frame_header(hands) -> list[str]:
     cols = list(FRAME_COLUMNS)
+    cols += [f"{h}_refined_by" for h in hands]
     for h in hands:
-        cols += [f"{h}_Moving", f"{h}_ObjectInHand", f"{h}_ObjectActedOn", f"{h}_HandState",
-                 f"{h}_speed", f"{h}_angular_speed"]
-    cols += ["ObjectDistance", "CollideFlag", "ConnectFlag", "distance"]
+        cols += [f"{h}_Moving", f"{h}_ObjectInHand", f"{h}_ObjectInHand_source", f"{h}_ObjectActedOn",
+                 f"{h}_HandState", f"{h}_speed", f"{h}_angular_speed"]
+    cols += ["ObjectDistance", "CollideFlag", "CollideFlag_source", "ConnectFlag", "ConnectFlag_source", "distance"]
     return cols
 
 
@@ -99,29 +121,35 @@ class _FramesCsv:
         self.csv = csv.writer(self.w.f, lineterminator="\n")
         self.csv.writerow(_frame_header(header.hands))
 
-    def write(self, a, hand_codes, both_codes):
+    def write(self, a, hand_codes, both_codes, hand_defined):
         hands = self.header.hands
         names, ids = self.names, self.ids
         H = len(hands)
         col = {h: k for k, h in enumerate(hands)}
         hc, bc = hand_codes.tolist(), both_codes.tolist()
+        hby = (hand_codes != hand_defined).tolist()
+        by_hand = REFINED_BY["hand"]
         mv, ih, ao, cl = a.moving.tolist(), a.in_hand.tolist(), a.acted_on.tolist(), a.closed.tolist()
         sp, an = a.speed.tolist(), a.angular.tolist()
         bv, cs, co, cn, di = (a.both_valid.tolist(), a.close.tolist(), a.collide.tolist(),
                               a.connect.tolist(), a.distance.tolist())
+        hg, cg, ng = a.held_given.tolist(), a.collide_given.tolist(), a.connect_given.tolist()
+        src = (DERIVED, GIVEN)
         rows = []
         for k in range(len(a)):
             r = [f"{a.t[k]:.6f}",
                  names[hc[k][col["left"]]] if "left" in col else "",
                  names[hc[k][col["right"]]] if "right" in col else "",
                  names[bc[k]], int(a.line[k])]
+            r += [by_hand if hby[k][h] else "" for h in range(H)]
             for h in range(H):
-                r += ["Move" if mv[k][h] else "NotMove", ids[ih[k][h]], ids[ao[k][h]],
+                r += ["Move" if mv[k][h] else "NotMove", ids[ih[k][h]], src[hg[k]], ids[ao[k][h]],
                       "Close" if cl[k][h] else "Open", f"{sp[k][h]:.4f}", f"{an[k][h]:.4f}"]
             if bv[k]:
-                r += ["close" if cs[k] else "far", str(co[k]), str(cn[k]), _fmt_float(di[k])]
+                r += ["close" if cs[k] else "far", str(co[k]), src[cg[k]], str(cn[k]), src[ng[k]],
+                      _fmt_float(di[k])]
             else:
-                r += ["", "", "", ""]
+                r += ["", "", "", "", "", ""]
             rows.append(r)
         self.csv.writerows(rows)
 
@@ -141,7 +169,7 @@ def reason(path, model: ActivityModel, *, allow_truncated: bool = False,
     header = rec.header
     engine = AttributeEngine(header, rules.thresholds)
     H = len(header.hands)
-    acc = {k: [] for k in ("t", "line", "hand", "both", "in_hand", "acted")}
+    acc = {k: [] for k in ("t", "line", "hand", "both", "in_hand", "acted", "hand_defined")}
     truth_q: deque = deque()
     truth_all: list = []
     has_truth = False
@@ -159,7 +187,7 @@ def reason(path, model: ActivityModel, *, allow_truncated: bool = False,
         nonlocal has_truth
         done = 0
         attrs = compute_attributes(header, chunks(), rules.thresholds, engine)
-        for a, hc, bc in _refined(attrs, model, header):
+        for a, hc, bc, hd in _refined(attrs, model, header):
             tr = truth_q.popleft()
             has_truth = has_truth or any(x is not None for x in tr)
             truth_all.extend(tr)
@@ -167,22 +195,23 @@ def reason(path, model: ActivityModel, *, allow_truncated: bool = False,
             acc["line"].append(a.line)
             acc["hand"].append(hc.astype(np.int16))
             acc["both"].append(bc)
+            acc["hand_defined"].append(hd.astype(np.int16))
             acc["in_hand"].append(a.in_hand.astype(np.int16))
             acc["acted"].append(a.acted_on.astype(np.int16))
             segments.extend(segmenter.push_chunk(a.t, hc, bc, a.in_hand, a.acted_on))
             if sink is not None:
-                sink.write(a, hc, bc)
+                sink.write(a, hc, bc, hd)
             done += len(a)
             if progress is not None:
                 progress(done)
-            yield a, hc, bc
+            yield a, hc, bc, hd
 
     def finish() -> ReasonResult:
         if acc["t"]:
             cat = {k: np.concatenate(v) for k, v in acc.items()}
         else:                                   # no frame: empty columns of the right shapes
             cat = {"t": np.zeros(0), "line": np.zeros(0, np.int64), "both": np.zeros(0, np.int16),
-                   **{k: np.zeros((0, H), np.int16) for k in ("hand", "in_hand", "acted")}}
+                   **{k: np.zeros((0, H), np.int16) for k in ("hand", "in_hand", "acted", "hand_defined")}}
         t, hand, both, ih, ao = cat["t"], cat["hand"], cat["both"], cat["in_hand"], cat["acted"]
         segs = sort_segments(segments + segmenter.flush(), header.hands)
         truth = None
@@ -198,7 +227,8 @@ def reason(path, model: ActivityModel, *, allow_truncated: bool = False,
                 rows.append(r)
             truth = {ch: list(col) for ch, col in zip(("left", "right", "both"), zip(*rows))}
         return ReasonResult(header, rec.report, model.classes, t, cat["line"], hand, both, ih, ao, segs,
-                            list(engine.snaps), truth, str(path), list(engine.withdrawn))
+                            list(engine.snaps), truth, str(path), list(engine.withdrawn),
+                            cat["hand_defined"])
 
     result = None
     try:
@@ -210,10 +240,13 @@ def reason(path, model: ActivityModel, *, allow_truncated: bool = False,
 
             def attrs_iter():
                 nonlocal read_all
-                for a, hc, bc in labelled():
+                for a, hc, bc, hd in labelled():
+                    both = [names[c] for c in bc.tolist()]
                     labels.append({
                         **{h: [names[c] for c in hc[:, k].tolist()] for k, h in enumerate(header.hands)},
-                        "both": [names[c] for c in bc.tolist()]})
+                        "both": both,
+                        "defined": {**{h: [names[c] for c in hd[:, k].tolist()] for k, h in enumerate(header.hands)},
+                                    "both": both}})
                     yield a
                 read_all = True
 
@@ -245,59 +278,31 @@ def reason(path, model: ActivityModel, *, allow_truncated: bool = False,
 
 
 def _refined(attrs, model: ActivityModel, header: Header):
-    """Attribute chunks as the onsets and the pair's rests refined them, with their labels, each held back
-    until it is final.
+    """Attribute chunks with their labels, each held back until it is final: ``(attributes, hand
+    codes, two-hand codes, the trees' hand codes)``.
 
-    A movement recognised at the start of one chunk may give its onset
-    frames back into the end of the chunk before (:class:`.onsets.OnsetRefiner`),
-    so a chunk is yielded once its frames are final: ``onset_max_back``
-    seconds of frames follow it. A chunk comes out with the hand attributes
-    the onset stage gave its relabelled frames (every label true of its
-    frame's attributes), the pair's Moving following its hands', and the
-    model's two-hand labels of these attributes, their changes moved to the
-    pair's rests (:mod:`.rests`, another ``2 * rest_shift`` seconds later)
-    with the two-hand flags that stage wrote; everything written downstream
-    (frames CSV, facts, segments, the result) takes them.
+    The trees' codes are the labels the definitions give the attributes. A
+    movement recognised at the start of one chunk may give its onset frames
+    back into the end of the chunk before (:class:`.onsets.OnsetRefiner`), so
+    a chunk is yielded once its frames are final: ``onset_max_back`` seconds
+    of frames follow it. The attributes come out as the attribute stage made
+    them; where the onset stage gave a hand's frame another label, the hand
+    codes differ from the trees'. The two-hand codes are the trees'.
     """
-    rests = RestRefiner.from_rules(model.rules, model.classes, header.rate_hz)
-    th = model.rules.thresholds
-    pending: deque = deque()                   # refined chunks whose two-hand labels are not final yet
-    final_b = np.zeros(0, np.int64)            # final two-hand codes and flags of their first frames
-    final_f = np.zeros((0, len(PAIR_FLAGS)), np.int64)
-    for item in chain(_onsets_refined(attrs, model, header), [None]):
-        if item is not None:
-            a, hc, bc = item
-            pending.append((a, hc))
-            rest, speed = pair_rest(a.speed, a.angular, th)
-            b, f = rests.push_chunk(bc, speed, rest, pair_flags(a))
-        else:
-            b, f = rests.flush()
-        final_b, final_f = np.concatenate([final_b, b]), np.concatenate([final_f, f])
-        while pending and len(final_b) >= len(pending[0][0]):
-            a0, hc = pending.popleft()
-            n = len(a0)
-            yield with_pair_flags(a0, final_f[:n]), hc, final_b[:n].astype(np.int16)
-            final_b, final_f = final_b[n:], final_f[n:]
-
-
-def _onsets_refined(attrs, model: ActivityModel, header: Header):
-    """Attribute chunks as the onsets refined them, with their labels (see :func:`_refined`)."""
     H = len(header.hands)
     onsets = OnsetRefiner.from_rules(model.rules, model.classes, header.rate_hz, H)
-    pending: deque = deque()                   # attributes not final yet
-    final_c = np.zeros((0, H), np.int64)       # refined hand codes and attributes of their first frames
-    final_a = np.zeros((0, len(HAND_FIELDS), H), np.int64)
+    pending: deque = deque()                   # attributes not final yet, with the trees' codes
+    final_c = np.zeros((0, H), np.int64)       # refined hand codes of their first frames
     for a in chain(attrs, [None]):
         if a is not None:
-            hc, _ = model.label_codes(a)
-            pending.append(a)
-            c, at = onsets.push_chunk(hc, a.speed, hand_attributes(a))
+            hc, bc = model.label_codes(a)
+            pending.append((a, hc, bc))
+            c, _ = onsets.push_chunk(hc, a.speed, hand_attributes(a))
         else:                                  # the recording has ended: every frame is final
-            c, at = onsets.flush()
-        final_c, final_a = np.concatenate([final_c, c]), np.concatenate([final_a, at])
-        while pending and len(final_c) >= len(pending[0]):
-            a0 = pending.popleft()
+            c, _ = onsets.flush()
+        final_c = np.concatenate([final_c, c])
+        while pending and len(final_c) >= len(pending[0][0]):
+            a0, hd, bd = pending.popleft()
             n = len(a0)
-            a0 = with_hand_attributes(a0, final_a[:n])
-            yield a0, final_c[:n], model.label_codes(a0)[1]
-            final_c, final_a = final_c[n:], final_a[n:]
+            yield a0, final_c[:n], bd.astype(np.int16), hd
+            final_c = final_c[n:]

@@ -43,14 +43,6 @@ activities:
   - name: PutSomethingSomewhere
     scope: hand
     min_duration: 0.25
-    # A part carried to its place slows to a few mm/s before it stops (the last
-    # millimetres of a minimum-jerk movement of a second or more): the carry
-    # keeps its frames down to 10 mm/s, the 99th percentile of a still hand's
-    # speed in the shipped examples, below the threshold settle_floor that a
-    # quick retreat needs (its speed, measured over the centred window, is
-    # still 10 to 30 mm/s when it has stopped). Chosen on the examples
-    # (docs/accuracy.md).
-    settle_floor: 0.010
     colour: "#17becf"
     # ObjectActedOn left out: carrying a part towards another one is still
     # putting it somewhere. A hand that holds a part still while another
@@ -64,7 +56,10 @@ activities:
   # far apart) is no two-hand activity: no definition covers it, so the tree
   # says no activity there, as it does for every combination no definition
   # covers ("unknown", shown as no activity). Far with contact or connectable
-  # parts cannot happen (both need close) and is unknown too.
+  # parts cannot happen (both need close) and is unknown too. The two-hand
+  # labels are the trees' of the frames' attributes: a change between two
+  # two-hand activities is where the flags change, as the recording gives
+  # them or the rules derive them.
   - name: Idle
     scope: both
     min_duration: 0.3

@@ -96,37 +96,43 @@ def _csv_values(row, hand):
             "ObjectActedOn": "Something" if row[f"{hand}_ObjectActedOn"] else "Null"}
 
 
-def test_every_label_of_the_frames_csv_meets_its_definition(written, signatures):
-    """Each hand label of the CSV is true of the row's attribute values, as in the facts; two-hand
-    labels on the columns the CSV has (it writes no two-hand Moving)."""
+def test_every_label_of_the_frames_csv_meets_its_definition_or_says_which_stage_gave_it(written, signatures):
+    """Each hand label of the CSV is true of the row's attribute values, unless the row says the onset
+    stage gave it (``<hand>_refined_by``); two-hand labels on the columns the CSV has (it writes no
+    two-hand Moving), which no stage refines."""
     rules = load_rules()
     defs = {(a.scope, a.name): a for a in rules.activities}
+    refined = 0
     for name, (_, frames) in written.items():
-        hand_frames = both_frames = 0
+        both_frames = 0
         with open(frames, newline="") as f:
             for row in csv.DictReader(f):
                 for hand in ("left", "right"):
-                    if row[hand]:
+                    if row[f"{hand}_refined_by"]:
+                        assert row[f"{hand}_refined_by"] == "onsets" and row[hand], (name, row["t"], hand)
+                        refined += 1
+                    elif row[hand]:
                         act = defs[("hand", row[hand])]
                         assert act.matches(_csv_values(row, hand)), (name, row["t"], hand, row[hand])
-                        hand_frames += 1
                 if row["both"]:
                     have = {"ObjectDistance": row["ObjectDistance"], "CollideFlag": row["CollideFlag"],
                             "ConnectFlag": row["ConnectFlag"]}
                     assert all(have[a] == v for a, v in defs[("both", row["both"])].when if a in have), \
                         (name, row["t"], row["both"])
                     both_frames += 1
-        # the CSV and the facts label as many frames (the same pass, the same attributes)
+        # the CSV and the facts label as many two-hand frames (the same pass, the same attributes)
         labelled = Counter()
         for s, n in signatures[name].items():
             if s.activity is not None:
                 labelled[s.scope] += n
-        assert (hand_frames, both_frames) == (labelled["hand"], labelled["both"]), name
+        assert both_frames == labelled["both"], name
+    assert refined > 0                      # the onset stage did relabel frames, and said so
 
 
 def test_the_model_labels_every_written_frame_as_it_is_labelled(signatures):
-    """A frame the onset stage relabelled carries attributes the trees label the same way: its written
-    combination and its written class are the model's (two-hand frames too, no activity included)."""
+    """Every frame's written class is the model's label of its written attributes, the frames the
+    onset stage relabelled too (their stage's label is a separate property): hand and two-hand
+    frames, no activity included."""
     rules = load_rules()
     model = load_model(None, rules)
     names = {scope: [class_name(scope, c, rules) for c in model.classes] + [None] for scope in ("hand", "both")}

@@ -43,9 +43,10 @@ def test_online_equals_batch(min_frames):
         assert len(res.segments) < len(reason(path, model).segments)
 
 
-def test_online_and_batch_write_the_same_refined_attributes(tmp_path):
-    """The hand attributes of every frame, as the onset stage rewrote them, are the same online and in
-    the batch pipeline's result and frames CSV; some differ from the computed ones (the onsets moved)."""
+def test_online_and_batch_write_the_attributes_as_computed_and_mark_the_same_refined_labels(tmp_path):
+    """Every frame's hand attributes are the attribute stage's, online and in the batch pipeline's
+    result and frames CSV; the labels the onset stage gave differ from the trees' there, and both
+    forms mark the same frames as refined."""
     rules = load_rules()
     model = load_model(None, rules)
     path = EXAMPLES / "truss_p3.jsonl.gz"
@@ -53,26 +54,27 @@ def test_online_and_batch_write_the_same_refined_attributes(tmp_path):
     online, labels = online_labels(path, model)
     header = open_recording(path).header
     assert all(type(v) is bool for x in labels for v in x.moving + x.closed)     # flushed frames too
-    assert np.array_equal([x.in_hand for x in labels], res.in_hand)
-    assert np.array_equal([x.acted_on for x in labels], res.acted_on)
+    raw = list(compute_attributes(header, open_recording(path).chunks(), rules.thresholds))
+    for field in ("in_hand", "acted_on", "moving", "closed"):
+        computed = np.concatenate([getattr(a, field) for a in raw])
+        assert np.array_equal([getattr(x, field) for x in labels], computed), field
+    assert np.array_equal(res.in_hand, np.concatenate([a.in_hand for a in raw]))
+    assert np.array_equal(res.acted_on, np.concatenate([a.acted_on for a in raw]))
     ids = [o.id for o in header.objects]
     with open(tmp_path / "frames.csv", newline="") as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == len(labels)
-    for row, x in zip(rows, labels):
+    refined = 0
+    for k, (row, x) in enumerate(zip(rows, labels)):
         for h, hand in enumerate(header.hands):
             assert row[f"{hand}_Moving"] == ("Move" if x.moving[h] else "NotMove")
             assert row[f"{hand}_HandState"] == ("Close" if x.closed[h] else "Open")
             assert row[f"{hand}_ObjectInHand"] == (ids[x.in_hand[h]] if x.in_hand[h] >= 0 else "")
             assert row[f"{hand}_ObjectActedOn"] == (ids[x.acted_on[h]] if x.acted_on[h] >= 0 else "")
-    raw = list(compute_attributes(header, open_recording(path).chunks(), rules.thresholds))
-    raw_acted = np.concatenate([a.acted_on for a in raw])
-    raw_moving = np.concatenate([a.moving for a in raw])
-    changed = (raw_acted != res.acted_on).any(axis=1) | (raw_moving != [x.moving for x in labels]).any(axis=1)
-    assert changed.sum() > 0
-    # only onset frames change: each one is a frame the stage relabelled, which now moves
-    reach = model.classes.index("Reach")
-    for k in np.flatnonzero((raw_acted != res.acted_on).any(axis=1)):
-        for h in range(len(header.hands)):
-            if raw_acted[k, h] != res.acted_on[k, h]:
-                assert res.hand_codes[k, h] == reach and labels[k].moving[h] and raw_acted[k, h] == -1
+            assert row[f"{hand}_refined_by"] == (x.refined[h] or "") == (res.refined(hand)[k] or "")
+            refined += x.refined[h] is not None
+    assert refined > 0                    # the stage did give frames the movements they begin or end
+    # a refined frame's label is the stage's; elsewhere it is the trees' label of the attributes
+    for h, hand in enumerate(header.hands):
+        mark = np.array([x.refined[h] is not None for x in labels])
+        assert np.array_equal(mark, res.hand_codes[:, h] != res.hand_defined[:, h])

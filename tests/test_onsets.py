@@ -264,10 +264,9 @@ def test_each_movement_comes_to_rest_at_its_own_floor():
         codes = np.array([move] * 2 + [0] * 5)[:, None]
         c, _ = refine_onsets(codes, speed, attrs, pairs, takes, 0.005, 3, {1: 0.008, 2: 0.015})
         assert c[:, 0].tolist() == [move] * kept + [0] * (7 - kept)
-    # the packaged rules: PutSomethingSomewhere's own floor, Release the threshold's
+    # the packaged rules: every movement the threshold's floor; a user's definition may give its own
     rules = load_rules()
     classes = load_model(None, rules).classes
     r = OnsetRefiner.from_rules(rules, classes, 90.0, 2)
     put, release = classes.index("PutSomethingSomewhere"), classes.index("Release")
-    assert r.settle[put] == pytest.approx(0.010)
-    assert r.settle[release] == pytest.approx(rules.thresholds["settle_floor"])
+    assert r.settle[put] == r.settle[release] == pytest.approx(rules.thresholds.settle_floor)

@@ -8,11 +8,17 @@ One recording becomes, under ``DATA[rec_id + "/..."]``:
   ``vr:time``, ``vr:line``, ``vr:handFrame`` and, when both hands hold
   objects of different assemblies, the two-hand attributes ``vr:moving``,
   ``vr:objectDistance``, ``vr:collideFlag``, ``vr:connectFlag`` and
-  ``vr:distance``; it is typed (``rdf:type``) with its both-hands activity class;
+  ``vr:distance``, with ``vr:collideFlagSource`` and ``vr:connectFlagSource``
+  (``vr:Given`` or ``vr:Derived``); it is typed (``rdf:type``) with the
+  both-hands activity class its attributes define;
 * one ``vr:HandFrame`` per hand per frame (``<rec>/frame/<i>/<hand>``) with
   ``vr:ofFrame``, ``vr:hand``, ``vr:moving``, ``vr:objectInHand`` (and
-  ``vr:holds``), ``vr:objectActedOn`` (and ``vr:actsOn``), ``vr:handState``,
-  ``vr:speed``, ``vr:angularSpeed``, and typed with its activity class;
+  ``vr:holds``) with ``vr:objectInHandSource``, ``vr:objectActedOn`` (and
+  ``vr:actsOn``), ``vr:handState``, ``vr:speed``, ``vr:angularSpeed``, and
+  typed with the activity class its attributes define;
+* where the stage after the trees gave a hand-frame another label
+  (reasoner/onsets.py), ``vr:refinedBy`` that stage and ``vr:refinedActivity``
+  the label it gave;
 * one ``vr:Segment`` per segment (``<rec>/segment/<k>``), with
   ``vr:activity`` (the class, punned, for queries) and, as SOMA models it,
   typed ``SOMA:PhysicalAction`` with ``dul:executesTask`` a task individual
@@ -201,13 +207,18 @@ def write_facts(path, header: Header, attributes_iter: Iterable[Attributes],
     header : Header
         The recording's hands and objects.
     attributes_iter : iterable of Attributes
-        Consecutive chunks of per-frame attributes, the ones the labels were
-        given for: the pipeline passes them as the onset stage rewrote them
-        (:mod:`~vrdemo.reasoner.onsets`), so that every labelled hand-frame's
-        attributes agree with its class.
+        Consecutive chunks of per-frame attributes, as the attribute stage
+        made them: each value the recording gives is written as given, and
+        ``vr:objectInHandSource``, ``vr:collideFlagSource`` and
+        ``vr:connectFlagSource`` say which were given and which derived.
     labels_iter : iterable of dict or None
         One dict per chunk, channel ("left", "right", "both") -> list of an
-        activity name or ``None`` per frame of the chunk. ``None``: no labels.
+        activity name or ``None`` per frame of the chunk; and optionally
+        ``"defined"``: the same for the labels the definitions give the
+        frames' attributes (the trees'). A frame is typed with the latter;
+        where the two differ, ``vr:refinedBy`` names the stage that gave the
+        frame its label and ``vr:refinedActivity`` the label, so a frame's
+        type never contradicts its attributes. ``None``: no labels.
     segments : iterable of Segment
         Segments of the recording (``<rec>/segment/<k>`` in the given order).
     rec_id : str
@@ -225,14 +236,11 @@ def write_facts(path, header: Header, attributes_iter: Iterable[Attributes],
     >>> import numpy as np, os, tempfile
     >>> from vrdemo.reasoner.records import Header, ObjectSpec
     >>> h = Header(rate_hz=90.0, hands=("left", "right"), objects=(ObjectSpec("rod_1", "rod"),))
-    >>> a = Attributes(line=np.array([2]), t=np.array([0.0]), moving=np.zeros((1, 2), bool),
-    ...     in_hand=np.full((1, 2), -1, np.int32), acted_on=np.full((1, 2), -1, np.int32),
-    ...     closed=np.zeros((1, 2), bool), speed=np.zeros((1, 2)), angular=np.zeros((1, 2)),
-    ...     both_valid=np.zeros(1, bool), both_moving=np.zeros(1, bool), close=np.zeros(1, bool),
-    ...     collide=np.zeros(1, bool), connect=np.zeros(1, bool), distance=np.full(1, np.nan))
+    >>> from vrdemo.reasoner.attributes import empty_attributes
+    >>> a = empty_attributes(1, 2)
     >>> p = os.path.join(tempfile.mkdtemp(), "f.nt")
     >>> write_facts(p, h, [a], [{"left": ["Idle"], "right": ["Idle"], "both": [None]}])
-    39
+    41
     """
     kind = facts_format(path, fmt)
     with atomic_write(path, "w", newline="\n", buffering=1 << 20) as out:
@@ -242,200 +250,273 @@ def write_facts(path, header: Header, attributes_iter: Iterable[Attributes],
 
 
 def _write(out, syn: Syntax, header: Header, attributes_iter, labels_iter, segments, rec_id) -> int:
-    count = 0
     if syn.turtle:
         out.write(PREFIXES)
+    ids = _Individuals(syn, header, rec_id)
+    count = _write_recording(out, syn, header, ids)
+    count += _write_frames(out, _FrameTerms(syn, header, ids), attributes_iter, labels_iter)
+    count += _write_segments(out, syn, header, ids, segments)
+    return count
+
+
+class _Individuals:
+    """The IRIs of one recording's individuals: the recording, its hands and objects."""
+
+    def __init__(self, syn: Syntax, header: Header, rec_id: str):
+        self.rec_id = rec_id
+        self.rec = syn.iri(resource_iri(rec_id))
+        self.hands = list(header.hands)
+        self.hand = [syn.iri(resource_iri(rec_id, "hand", h)) for h in self.hands]
+        self.obj = [syn.iri(resource_iri(rec_id, "object", o.id)) for o in header.objects]
+        self.frame_base = resource_iri(rec_id, "frame") + "/"
+        self._obj_by_id = {o.id: oi for o, oi in zip(header.objects, self.obj)}
+        self._syn = syn
+
+    def obj_ref(self, oid: str) -> str:
+        """An object's IRI by its id (one not in the header gets one of its own)."""
+        r = self._obj_by_id.get(oid)
+        return r if r is not None else self._syn.iri(resource_iri(self.rec_id, "object", oid))
+
+
+def _write_recording(out, syn: Syntax, header: Header, ids: _Individuals) -> int:
+    """The recording, its hands, its objects and their connectors; returns the triples written."""
     a = syn.rdf_type()
-    rec = syn.iri(resource_iri(rec_id))
     p_in_rec = syn.vr(VR.inRecording)
-    # ---- recording, hands, objects, connectors
-    head = [(a, syn.vr(VR.Recording)), (syn.vr(RDFS.label), syn.string(rec_id))]
+    head = [(a, syn.vr(VR.Recording)), (syn.vr(RDFS.label), syn.string(ids.rec_id))]
     if header.task:
         head.append((syn.vr(VR.label), syn.string(header.task)))
-    out.write(subject_block(syn, rec, head))
-    count += len(head)
-    hands = list(header.hands)
-    hand_iri = [syn.iri(resource_iri(rec_id, "hand", h)) for h in hands]
-    for h, hi in zip(hands, hand_iri):
-        pairs = [(a, syn.vr(VR.Hand)), (syn.vr(RDFS.label), syn.string(h)), (p_in_rec, rec)]
-        out.write(subject_block(syn, hi, pairs))
-        count += len(pairs)
-    obj_iri = [syn.iri(resource_iri(rec_id, "object", o.id)) for o in header.objects]
-    for o, oi in zip(header.objects, obj_iri):
-        pairs = [(a, syn.vr(VR.PhysicalObject)), (syn.vr(RDFS.label), syn.string(o.id)),
-                 (syn.vr(VR.objectType), syn.string(o.type)), (p_in_rec, rec)]
-        conns = [syn.iri(resource_iri(rec_id, "connector", f"{o.id}.{c.id}")) for c in o.connectors]
-        pairs += [(syn.vr(VR.hasConnector), ci) for ci in conns]
-        out.write(subject_block(syn, oi, pairs))
-        count += len(pairs)
+    blocks = [(ids.rec, head)]
+    for h, hi in zip(ids.hands, ids.hand):
+        blocks.append((hi, [(a, syn.vr(VR.Hand)), (syn.vr(RDFS.label), syn.string(h)), (p_in_rec, ids.rec)]))
+    for o, oi in zip(header.objects, ids.obj):
+        conns = [syn.iri(resource_iri(ids.rec_id, "connector", f"{o.id}.{c.id}")) for c in o.connectors]
+        blocks.append((oi, [(a, syn.vr(VR.PhysicalObject)), (syn.vr(RDFS.label), syn.string(o.id)),
+                            (syn.vr(VR.objectType), syn.string(o.type)), (p_in_rec, ids.rec)]
+                       + [(syn.vr(VR.hasConnector), ci) for ci in conns]))
         for c, ci in zip(o.connectors, conns):
-            cp = [(a, syn.vr(VR.Connector)), (syn.vr(RDFS.label), syn.string(f"{o.id}.{c.id}"))]
-            out.write(subject_block(syn, ci, cp))
-            count += len(cp)
+            blocks.append((ci, [(a, syn.vr(VR.Connector)), (syn.vr(RDFS.label), syn.string(f"{o.id}.{c.id}"))]))
+    for subject, pairs in blocks:
+        out.write(subject_block(syn, subject, pairs))
+    return sum(len(pairs) for _, pairs in blocks)
 
-    # ---- per frame: everything that does not change is spelt once here
-    P = {name: syn.vr(VR[name]) for name in (
-        "index", "time", "line", "handFrame", "ofFrame", "hand", "moving", "objectInHand",
-        "holds", "objectActedOn", "actsOn", "handState", "speed", "angularSpeed", "activity",
-        "objectDistance", "collideFlag", "connectFlag", "distance")}
-    MOVE = (syn.vr(VR.Moving_NotMove), syn.vr(VR.Moving_Move))
-    STATE = (syn.vr(VR.HandState_Open), syn.vr(VR.HandState_Close))
-    DIST = (syn.vr(VR.ObjectDistance_far), syn.vr(VR.ObjectDistance_close))
-    COLL = (syn.vr(VR.CollideFlag_False), syn.vr(VR.CollideFlag_True))
-    CONN = (syn.vr(VR.ConnectFlag_False), syn.vr(VR.ConnectFlag_True))
-    IN_NULL, IN_SOME = syn.vr(VR.ObjectInHand_Null), syn.vr(VR.ObjectInHand_Something)
-    ON_NULL, ON_SOME = syn.vr(VR.ObjectActedOn_Null), syn.vr(VR.ObjectActedOn_Something)
-    T_FRAME, T_HF = syn.vr(VR.Frame), syn.vr(VR.HandFrame)
-    frame_base = resource_iri(rec_id, "frame") + "/"
-    hand_q = [quote(h, safe="-._~") for h in hands]
-    act_cache: dict[tuple[str, str], str] = {}
 
-    def act(name, channel):
+class _Terms:
+    """Literals and activity classes in one syntax, each activity spelt once."""
+
+    def __init__(self, syn: Syntax):
+        self.syn, self.turtle = syn, syn.turtle
+        self.a = syn.rdf_type()
+        self._act: dict = {}
+        if self.turtle:
+            self.dbl = lambda x: f'"{_lex(x)}"^^xsd:double'
+            self.integer = str
+        else:
+            self.dbl = lambda x: f'"{_lex(x)}"^^{_XSD_DOUBLE}'
+            self.integer = lambda i: f'"{i}"^^{_XSD_INTEGER}'
+
+    def act(self, name: str, channel: str) -> str:
+        """The activity class of ``name`` on ``channel``."""
+        v = self._act.get((name, channel))
+        if v is None:
+            v = self._act[(name, channel)] = self.syn.vr(activity_iri(name, channel))
+        return v
+
+
+class _FrameTerms(_Terms):
+    """Everything a frame's triples spell that does not change from frame to frame, spelt once."""
+
+    def __init__(self, syn: Syntax, header: Header, ids: _Individuals):
+        super().__init__(syn)
+        self.ids = ids
+        a = self.a
+        P = self.P = {name: syn.vr(VR[name]) for name in (
+            "index", "time", "line", "handFrame", "ofFrame", "hand", "moving", "objectInHand",
+            "holds", "objectActedOn", "actsOn", "handState", "speed", "angularSpeed", "activity",
+            "objectDistance", "collideFlag", "connectFlag", "distance", "objectInHandSource",
+            "collideFlagSource", "connectFlagSource", "refinedBy", "refinedActivity")}
+        MOVE = (syn.vr(VR.Moving_NotMove), syn.vr(VR.Moving_Move))
+        STATE = (syn.vr(VR.HandState_Open), syn.vr(VR.HandState_Close))
+        DIST = (syn.vr(VR.ObjectDistance_far), syn.vr(VR.ObjectDistance_close))
+        COLL = (syn.vr(VR.CollideFlag_False), syn.vr(VR.CollideFlag_True))
+        CONN = (syn.vr(VR.ConnectFlag_False), syn.vr(VR.ConnectFlag_True))
+        SOURCE = (syn.vr(VR.Derived), syn.vr(VR.Given))
+        IN_NULL, IN_SOME = syn.vr(VR.ObjectInHand_Null), syn.vr(VR.ObjectInHand_Something)
+        ON_NULL, ON_SOME = syn.vr(VR.ObjectActedOn_Null), syn.vr(VR.ObjectActedOn_Something)
+
+        def po(p, o):
+            return f"{P[p]} {o}"
+        self.TYPE_F, self.TYPE_HF = f"{a} {syn.vr(VR.Frame)}", f"{a} {syn.vr(VR.HandFrame)}"
+        self.IN_REC = f"{syn.vr(VR.inRecording)} {ids.rec}"
+        self.HAND_PO = [po("hand", hi) for hi in ids.hand]
+        self.MOVE_PO = [po("moving", m) for m in MOVE]
+        self.STATE_PO = [po("handState", x) for x in STATE]
+        self.BOTH_PO = {(m, c, k, n): [po("moving", MOVE[m]), po("objectDistance", DIST[c]),
+                                       po("collideFlag", COLL[k]), po("connectFlag", CONN[n])]
+                        for m in (0, 1) for c in (0, 1) for k in (0, 1) for n in (0, 1)}
+        self.BOTH_SOURCE_PO = {(k, n): [po("collideFlagSource", SOURCE[k]), po("connectFlagSource", SOURCE[n])]
+                               for k in (0, 1) for n in (0, 1)}
+        self.HELD_SOURCE_PO = [po("objectInHandSource", x) for x in SOURCE]
+        self.INHAND_PO = ([[po("objectInHand", IN_SOME), po("holds", oi)] for oi in ids.obj]
+                          + [[po("objectInHand", IN_NULL)]])
+        self.ACTON_PO = ([[po("objectActedOn", ON_SOME), po("actsOn", oi)] for oi in ids.obj]
+                         + [[po("objectActedOn", ON_NULL)]])
+        self.PI, self.PT, self.PL, self.PHF, self.POF = (P[x] + " " for x in ("index", "time", "line", "handFrame",
+                                                                               "ofFrame"))
+        self.PSP, self.PAN, self.PD = P["speed"] + " ", P["angularSpeed"] + " ", P["distance"] + " "
+        self.REFINED = po("refinedBy", syn.vr(VR.OnsetStage))
+        self._typed: dict = {}
+        self._refined: dict = {}
+
+    def typed(self, name: str, channel: str) -> str:
+        """``a <class>``: a frame typed with the activity its attributes define."""
+        v = self._typed.get((name, channel))
+        if v is None:
+            v = self._typed[(name, channel)] = f"{self.a} {self.act(name, channel)}"
+        return v
+
+    def refined(self, name: str | None, channel: str) -> list[str]:
+        """The triples of a label a later stage gave a frame (which stage, and the activity)."""
         key = (name, channel)
-        v = act_cache.get(key)
+        v = self._refined.get(key)
         if v is None:
-            v = act_cache[key] = syn.vr(activity_iri(name, channel))
+            v = [self.REFINED]
+            if name is not None:
+                v.append(f"{self.P['refinedActivity']} {self.act(name, channel)}")
+            self._refined[key] = v
         return v
 
-    turtle = syn.turtle
-    special = {"nan": "NaN", "inf": "INF", "-inf": "-INF"}
+    def subject(self, s: str, pos: list[str]) -> str:
+        """One subject's triples, as Turtle (``;``) or N-Triples lines."""
+        return s + " " + (" ;\n    " if self.turtle else f" .\n{s} ").join(pos) + " .\n"
 
-    def po(p, o):
-        return f"{P[p]} {o}"
 
-    # predicate-object pairs spelt once; a subject's triples are joined per subject
-    TYPE_F, TYPE_HF = f"{a} {T_FRAME}", f"{a} {T_HF}"
-    IN_REC = f"{p_in_rec} {rec}"
-    HAND_PO = [po("hand", hi) for hi in hand_iri]
-    MOVE_PO = [po("moving", m) for m in MOVE]
-    STATE_PO = [po("handState", x) for x in STATE]
-    BOTH_PO = {(m, c, k, n): [po("moving", MOVE[m]), po("objectDistance", DIST[c]),
-                              po("collideFlag", COLL[k]), po("connectFlag", CONN[n])]
-               for m in (0, 1) for c in (0, 1) for k in (0, 1) for n in (0, 1)}
-    INHAND_PO = [[po("objectInHand", IN_SOME), po("holds", oi)] for oi in obj_iri] + [[po("objectInHand", IN_NULL)]]
-    ACTON_PO = [[po("objectActedOn", ON_SOME), po("actsOn", oi)] for oi in obj_iri] + [[po("objectActedOn", ON_NULL)]]
-    PI, PT, PL, PHF, POF = (P[x] + " " for x in ("index", "time", "line", "handFrame", "ofFrame"))
-    PSP, PAN, PD = P["speed"] + " ", P["angularSpeed"] + " ", P["distance"] + " "
-    act_po_cache: dict = {}
+def _chunk_labels(labels, n: int, i0: int) -> tuple[dict, dict]:
+    """A chunk's final labels and the definitions' labels, per channel, checked against its length."""
+    if not labels:
+        return {}, {}
+    out = {}
+    for ch, seq in labels.items():
+        if ch == "defined":
+            continue
+        if len(seq) != n:
+            raise FactsError(f"labels for {ch!r} have {len(seq)} entries, chunk has {n} frames (frame {i0})")
+        out[ch] = seq
+    defined = labels.get("defined") or out
+    return out, defined
 
-    def act_po(name, channel):
-        v = act_po_cache.get((name, channel))
-        if v is None:
-            v = act_po_cache[(name, channel)] = f"{a} {act(name, channel)}"
-        return v
 
-    def lex(x):
-        r = repr(x)
-        return special.get(r, r)
+def _label_pos(T: _FrameTerms, final, defined, channel: str) -> list[str]:
+    """A frame's label triples on one channel: typed with the activity its attributes define, and
+    the label a later stage gave it when that differs."""
+    pos = [T.typed(defined, channel)] if defined is not None else []
+    if final != defined:
+        pos += T.refined(final, channel)
+    return pos
 
-    if turtle:
-        def dbl(x):
-            return f'"{lex(x)}"^^xsd:double'
-        integer = str
-    else:
-        def dbl(x):
-            return f'"{lex(x)}"^^{_XSD_DOUBLE}'
-        def integer(i):
-            return f'"{i}"^^{_XSD_INTEGER}'
 
+def _write_frames(out, T: _FrameTerms, attributes_iter, labels_iter) -> int:
+    """One ``vr:Frame`` and one ``vr:HandFrame`` per hand per frame; returns the triples written."""
+    count = 0
+    hands = T.ids.hands
+    hand_q = [quote(h, safe="-._~") for h in hands]
     label_chunks = iter(labels_iter) if labels_iter is not None else None
+    dbl, integer = T.dbl, T.integer
     i0 = 0
     for chunk in attributes_iter:
         n = len(chunk)
-        mov = chunk.moving
         labels = next(label_chunks, None) if label_chunks is not None else None
         if label_chunks is not None and labels is None:
             raise FactsError(f"labels end before the attributes (frame {i0})")
-        lab = {}
-        if labels:
-            for ch, seq in labels.items():
-                if len(seq) != n:
-                    raise FactsError(f"labels for {ch!r} have {len(seq)} entries, chunk has {n} frames "
-                                     f"(frame {i0})")
-                lab[ch] = seq
-        both_lab = lab.get("both")
+        lab, defined = _chunk_labels(labels, n, i0)
+        both_lab, both_def = lab.get("both"), defined.get("both")
         t = chunk.t.tolist(); line = chunk.line.tolist()
         bv = chunk.both_valid.tolist(); bm = chunk.both_moving.tolist()
         cl = chunk.close.tolist(); co = chunk.collide.tolist(); cn = chunk.connect.tolist()
+        cg, ng, hg = chunk.collide_given.tolist(), chunk.connect_given.tolist(), chunk.held_given.tolist()
         dist = chunk.distance.tolist()
-        per_hand = []
-        for k in range(len(hands)):
-            per_hand.append((
-                mov[:, k].tolist(), chunk.in_hand[:, k].tolist(),
-                chunk.acted_on[:, k].tolist(), chunk.closed[:, k].tolist(),
-                chunk.speed[:, k].tolist(), chunk.angular[:, k].tolist(),
-                lab.get(hands[k])))
+        per_hand = [(chunk.moving[:, k].tolist(), chunk.in_hand[:, k].tolist(), chunk.acted_on[:, k].tolist(),
+                     chunk.closed[:, k].tolist(), chunk.speed[:, k].tolist(), chunk.angular[:, k].tolist(),
+                     lab.get(hands[k]), defined.get(hands[k])) for k in range(len(hands))]
         parts = []
         push = parts.append
         for j in range(n):
             i = i0 + j
-            fs = f"<{frame_base}{i}>"
-            hfs = [f"<{frame_base}{i}/{hq}>" for hq in hand_q]
-            pos = [TYPE_F, IN_REC, PI + integer(i), PT + dbl(t[j]), PL + integer(line[j])]
-            pos += [PHF + hf for hf in hfs]
+            fs = f"<{T.ids.frame_base}{i}>"
+            hfs = [f"<{T.ids.frame_base}{i}/{hq}>" for hq in hand_q]
+            pos = [T.TYPE_F, T.IN_REC, T.PI + integer(i), T.PT + dbl(t[j]), T.PL + integer(line[j])]
+            pos += [T.PHF + hf for hf in hfs]
             if bv[j]:
-                pos += BOTH_PO[(bm[j], cl[j], co[j], cn[j])]
+                pos += T.BOTH_PO[(bm[j], cl[j], co[j], cn[j])]
+                pos += T.BOTH_SOURCE_PO[(cg[j], ng[j])]
                 d = dist[j]
                 if d == d:
-                    pos.append(PD + dbl(d))
-            if both_lab is not None and both_lab[j] is not None:
-                pos.append(act_po(both_lab[j], "both"))
-            push(fs + " " + (" ;\n    " if turtle else f" .\n{fs} ").join(pos) + " .\n")
+                    pos.append(T.PD + dbl(d))
+            if both_lab is not None:
+                pos += _label_pos(T, both_lab[j], both_def[j], "both")
+            push(T.subject(fs, pos))
             count += len(pos)
-            ofs = POF + fs
+            ofs = T.POF + fs
+            held_source = T.HELD_SOURCE_PO[hg[j]]
             for k, hf in enumerate(hfs):
-                mv, ih, ao, clo, sp, an, hl = per_hand[k]
-                pos = [TYPE_HF, ofs, HAND_PO[k], MOVE_PO[mv[j]], STATE_PO[clo[j]],
-                       PSP + dbl(sp[j]), PAN + dbl(an[j])]
-                pos += INHAND_PO[ih[j]]      # -1 picks the Null entry
-                pos += ACTON_PO[ao[j]]
-                if hl is not None and hl[j] is not None:
-                    pos.append(act_po(hl[j], hands[k]))
-                push(hf + " " + (" ;\n    " if turtle else f" .\n{hf} ").join(pos) + " .\n")
+                mv, ih, ao, clo, sp, an, hl, hd = per_hand[k]
+                pos = [T.TYPE_HF, ofs, T.HAND_PO[k], T.MOVE_PO[mv[j]], T.STATE_PO[clo[j]],
+                       T.PSP + dbl(sp[j]), T.PAN + dbl(an[j]), held_source]
+                pos += T.INHAND_PO[ih[j]]      # -1 picks the Null entry
+                pos += T.ACTON_PO[ao[j]]
+                if hl is not None:
+                    pos += _label_pos(T, hl[j], hd[j], hands[k])
+                push(T.subject(hf, pos))
                 count += len(pos)
         out.write("".join(parts))
         i0 += n
     if label_chunks is not None and next(label_chunks, None) is not None:
         raise FactsError(f"more label chunks than attribute chunks ({i0} frames)")
+    return count
 
-    # ---- segments: events; an action executes a task individual of its SOMA task class
-    obj_by_id = {o.id: oi for o, oi in zip(header.objects, obj_iri)}
 
-    def obj_ref(oid):
-        r = obj_by_id.get(oid)
-        return r if r is not None else syn.iri(resource_iri(rec_id, "object", oid))
-
+def _write_segments(out, syn: Syntax, header: Header, ids: _Individuals, segments) -> int:
+    """One ``vr:Segment`` per segment, an action executing a task individual of its SOMA task class
+    (a rest typed with its state class); returns the triples written."""
+    count = 0
+    terms = _Terms(syn)
+    a, dbl, integer = terms.a, terms.dbl, terms.integer
+    P = {name: syn.vr(VR[name]) for name in ("activity", "hand", "holds", "actsOn")}
     for k, seg in enumerate(segments):
-        s = syn.iri(resource_iri(rec_id, "segment", str(k)))
+        s = syn.iri(resource_iri(ids.rec_id, "segment", str(k)))
         kind, cls = observed("both" if seg.channel == "both" else "hand", seg.activity)
         pairs = [(a, syn.vr(VR.Segment))]
         if kind == "action":
-            task = syn.iri(resource_iri(rec_id, "segment", str(k), "task"))
+            task = syn.iri(resource_iri(ids.rec_id, "segment", str(k), "task"))
             pairs += [(a, syn.iri(SOMA.PhysicalAction)), (syn.iri(DUL.executesTask), task)]
             out.write(subject_block(syn, task, [(a, syn.iri(cls))]))
             count += 1
         else:
             pairs.append((a, syn.vr(cls)))
-        pairs += [(p_in_rec, rec), (syn.vr(VR.channel), syn.string(seg.channel)),
-                 (P["activity"], act(seg.activity, seg.channel)),
-                 (syn.vr(VR.label), syn.string(seg.activity)),
-                 (syn.vr(VR.startTime), dbl(seg.t_start)), (syn.vr(VR.endTime), dbl(seg.t_end)),
-                 (syn.vr(VR.startFrame), integer(seg.start)), (syn.vr(VR.endFrame), integer(seg.end)),
-                 (syn.vr(VR.duration), dbl(seg.t_end - seg.t_start))]
-        if seg.channel in hands:
-            pairs.append((P["hand"], hand_iri[hands.index(seg.channel)]))
+        pairs += [(syn.vr(VR.inRecording), ids.rec), (syn.vr(VR.channel), syn.string(seg.channel)),
+                  (P["activity"], terms.act(seg.activity, seg.channel)),
+                  (syn.vr(VR.label), syn.string(seg.activity)),
+                  (syn.vr(VR.startTime), dbl(seg.t_start)), (syn.vr(VR.endTime), dbl(seg.t_end)),
+                  (syn.vr(VR.startFrame), integer(seg.start)), (syn.vr(VR.endFrame), integer(seg.end)),
+                  (syn.vr(VR.duration), dbl(seg.t_end - seg.t_start))]
+        if seg.channel in ids.hands:
+            pairs.append((P["hand"], ids.hand[ids.hands.index(seg.channel)]))
         elif seg.channel == "both":
-            pairs += [(P["hand"], hi) for hi in hand_iri]
+            pairs += [(P["hand"], hi) for hi in ids.hand]
         involved = []
         if seg.object_in_hand:
-            pairs.append((P["holds"], obj_ref(seg.object_in_hand)))
+            pairs.append((P["holds"], ids.obj_ref(seg.object_in_hand)))
             involved.append(seg.object_in_hand)
         if seg.object_acted_on:
-            pairs.append((P["actsOn"], obj_ref(seg.object_acted_on)))
+            pairs.append((P["actsOn"], ids.obj_ref(seg.object_acted_on)))
             involved.append(seg.object_acted_on)
         involved += [o for o in seg.objects if o]
         for oid in dict.fromkeys(involved):
-            pairs.append((syn.vr(VR.involves), obj_ref(oid)))
+            pairs.append((syn.vr(VR.involves), ids.obj_ref(oid)))
         out.write(subject_block(syn, s, pairs))
         count += len(pairs)
     return count
+
+
+def _lex(x: float) -> str:
+    r = repr(x)
+    return {"nan": "NaN", "inf": "INF", "-inf": "-INF"}.get(r, r)

@@ -111,6 +111,16 @@ class VR(DefinedNamespace):
     joins: URIRef              # Snap -> Connector (two)
     precedes: URIRef           # TaskStep -> TaskStep, transitive (next is a sub-property)
     hasAttributeValue: URIRef  # super-property of the seven attribute properties
+    Provenance: URIRef         # Given, Derived
+    Given: URIRef
+    Derived: URIRef
+    objectInHandSource: URIRef  # HandFrame -> Provenance
+    collideFlagSource: URIRef  # Frame -> Provenance
+    connectFlagSource: URIRef  # Frame -> Provenance
+    RecognitionStage: URIRef   # OnsetStage
+    OnsetStage: URIRef
+    refinedBy: URIRef          # HandFrame -> RecognitionStage
+    refinedActivity: URIRef    # HandFrame/Frame -> the activity class a stage gave it (punned)
     # datatype properties
     derived: URIRef            # Snap -> boolean: from the connector mechanism (no snap events)
     time: URIRef               # Frame -> xsd:double seconds
