@@ -8,7 +8,7 @@ import numpy as np
 
 from ..poses import minjerk, slerp
 
-__all__ = ["Segment", "lerp_motion", "blend_motion", "blend_duration", "sample_segments", "labels_at",
+__all__ = ["Segment", "lerp_motion", "chain_motion", "blend_motion", "blend_duration", "sample_segments", "labels_at",
            "frame_times"]
 
 
@@ -16,9 +16,10 @@ __all__ = ["Segment", "lerp_motion", "blend_motion", "blend_duration", "sample_s
 class Segment:
     """One stretch of a hand's timeline, ``[t0, t1)``, with the activity the script means.
 
-    ``fn`` maps progress to poses: min-jerk shaped progress ``u`` (the time
-    fraction through :func:`~..poses.minjerk`), or the time fraction itself
-    when ``shaped`` is False (a motion that shapes its own profile,
+    ``fn`` maps progress to poses: shaped progress ``u`` (the time fraction
+    through ``shape``, a position profile: minimum jerk unless the person's
+    style draws another, :mod:`.styles`), or the time fraction itself when
+    ``shaped`` is False (a motion that shapes its own profile,
     :func:`blend_motion`).
     """
     t0: float
@@ -26,11 +27,12 @@ class Segment:
     label: str
     fn: Callable      # (n,) -> (pos (n,3), quat (n,4))
     shaped: bool = True
+    shape: Callable = minjerk
 
     def at(self, tau):
         """Poses at time fractions ``tau`` (n,) of the segment."""
         tau = np.asarray(tau, float)
-        return self.fn(minjerk(tau) if self.shaped else np.clip(tau, 0.0, 1.0))
+        return self.fn(self.shape(tau) if self.shaped else np.clip(tau, 0.0, 1.0))
 
 
 def lerp_motion(p0, q0, p1, q1) -> Callable:
@@ -43,7 +45,33 @@ def lerp_motion(p0, q0, p1, q1) -> Callable:
     return fn
 
 
-def blend_motion(p0, q0, pv, p1, q1, d1: float, t2: float, d2: float) -> Callable:
+def chain_motion(pieces) -> tuple[Callable, list[float]]:
+    """Paths one after the other as one movement: a ``Segment.fn`` and where each piece ends.
+
+    ``pieces`` are ``(fn, weight)``: each ``fn`` a path of its own progress
+    (0 to 1), each taking ``weight`` of the whole progress. The movement's one
+    profile runs over all of them, so the hand does not stop between pieces.
+    Returns the fn and the progress (0 to 1) at the end of each piece.
+    """
+    total = float(sum(w for _, w in pieces))
+    ends = list(np.cumsum([w / total for _, w in pieces]))
+    ends[-1] = 1.0
+    starts = [0.0] + ends[:-1]
+
+    def fn(u):
+        """Poses at shaped progress ``u`` (n,) of the whole chain."""
+        u = np.clip(np.asarray(u, float), 0.0, 1.0)
+        k = np.minimum(np.searchsorted(ends, u, side="left"), len(pieces) - 1)
+        pos, quat = np.zeros((len(u), 3)), np.zeros((len(u), 4))
+        for i in np.unique(k):
+            sel = k == i
+            local = (u[sel] - starts[i]) / max(ends[i] - starts[i], 1e-12)
+            pos[sel], quat[sel] = pieces[i][0](local)
+        return pos, quat
+    return fn, ends
+
+
+def blend_motion(p0, q0, pv, p1, q1, d1: float, t2: float, d2: float, shape: Callable = minjerk) -> Callable:
     """Two minimum-jerk movements, 0 -> ``pv`` (``d1`` s) and ``pv`` -> 1 (``d2`` s, from ``t2`` s
     on), added up, as a ``Segment.fn`` of the time fraction (``shaped`` False) over
     :func:`blend_duration` seconds (both movements have ended by then).
@@ -53,7 +81,7 @@ def blend_motion(p0, q0, pv, p1, q1, d1: float, t2: float, d2: float) -> Callabl
     (with ``t2 < d1``), and the path cuts the corner at ``pv``. Superposed
     minimum-jerk submovements are the usual model of such blended reaches
     (Flash and Henis, J. Cogn. Neurosci. 3(3), 1991). The rotation is the
-    second movement's.
+    second movement's. ``shape`` is both movements' position profile.
     """
     p0, q0, pv, p1, q1 = (np.asarray(a, float) for a in (p0, q0, pv, p1, q1))
     total = blend_duration(d1, t2, d2)
@@ -61,8 +89,8 @@ def blend_motion(p0, q0, pv, p1, q1, d1: float, t2: float, d2: float) -> Callabl
     def fn(tau):
         """Poses at time fractions ``tau`` (n,) of the blend."""
         t = np.asarray(tau, float) * total
-        s1 = minjerk(t / d1)
-        s2 = minjerk((t - t2) / d2)
+        s1 = shape(t / d1)
+        s2 = shape((t - t2) / d2)
         return p0 + (pv - p0) * s1[:, None] + (p1 - pv) * s2[:, None], slerp(q0, q1, s2)
     return fn
 

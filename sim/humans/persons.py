@@ -43,20 +43,25 @@ def get_person(n: int | Person) -> Person:
     return PERSONS[int(n) - 1]
 
 
-def tracking_noise(person: Person, t: np.ndarray, rng: np.random.Generator):
+def tracking_noise(person: Person, t: np.ndarray, rng: np.random.Generator, style=None):
     """Tremor and tracking noise of both hands at times ``t``: positions (n, 2, 3) to add,
-    rotations (n, 2, 4) to apply on the left."""
+    rotations (n, 2, 4) to apply on the left.
+
+    The tremor is the person's, at 8 to 11 Hz, unless ``style`` (:class:`~.styles.Style`)
+    scales it and draws its frequencies from another range.
+    """
     n = len(t)
+    scale, (f_lo, f_hi) = (1.0, (8.0, 11.0)) if style is None else (style.tremor_scale, style.tremor_hz)
     pos = np.zeros((n, 2, 3))
     rot = np.zeros((n, 2, 3))
     for h in range(2):
         for _ in range(2):
-            f = rng.uniform(8.0, 11.0)
+            f = rng.uniform(f_lo, f_hi)
             ph = rng.uniform(0, 2 * math.pi)
             d = rng.normal(0, 1, 3)
             d /= np.linalg.norm(d)
-            pos[:, h] += person.tremor * np.sin(2 * math.pi * f * t + ph)[:, None] * d
-            rot[:, h] += 0.002 * np.sin(2 * math.pi * f * t + ph)[:, None] * d[::-1]
+            pos[:, h] += scale * person.tremor * np.sin(2 * math.pi * f * t + ph)[:, None] * d
+            rot[:, h] += scale * 0.002 * np.sin(2 * math.pi * f * t + ph)[:, None] * d[::-1]
         pos[:, h] += np.clip(rng.normal(0, person.jitter, (n, 3)), -3 * person.jitter, 3 * person.jitter)
         rot[:, h] += np.clip(rng.normal(0, 0.003, (n, 3)), -0.009, 0.009)
     ang = np.sqrt(np.sum(rot * rot, axis=-1))

@@ -20,6 +20,7 @@ from ..poses import axis_angle, box_corners, compose, frame_quat, inverse, obb_o
     relative, shortest_arc, yaw_quat
 from ..scene.snap import mated_pose
 from .aim import Aim
+from .motion import lerp_motion
 from .timeline import Plan
 
 __all__ = ["join_step", "put_down_step"]
@@ -89,10 +90,9 @@ class _Insertion:
     """How hand ``B`` brings X's connector onto Y's: X's pose at a distance ``s`` out along
     Y's connector axis, turned by ``th`` about a drawn axis and offset sideways by ``lat``."""
 
-    gap = 0.0003           # m kept between the boxes while revolving
-
     def __init__(self, plan: Plan, B: str, xo: str, yo: str, cx, cy):
         rng = plan.rng
+        self.gap = plan.style.gap(rng)    # m kept between the boxes while revolving
         self.xo, self.yo = xo, yo
         self.yp, self.yq = plan.obj[yo]
         self.target = mated_pose((self.yp, self.yq), cy, cx)                # X's pose when joined
@@ -156,7 +156,12 @@ def _lift_ready(plan: Plan, A: str, B: str, path: _Insertion) -> float:
 
 
 def _push_in(plan: Plan, B: str, path: _Insertion) -> float:
-    """Approach, turn, push in; returns when the carry from the ready pose ends."""
+    """Approach, turn, push in; returns when the carry from the ready pose ends.
+
+    In the person's style (:mod:`.styles`) the push waits for the turn to come
+    to rest, or flows out of it; or the carry from the ready pose, the last
+    centimetres, the turn and the push are one movement.
+    """
     rng, gap = plan.rng, path.gap
     th0, th_res, lat0 = path.th0, path.th_res, path.lat0
     hand_of = path.hand_of
@@ -166,15 +171,9 @@ def _push_in(plan: Plan, B: str, path: _Insertion) -> float:
     lat1 = lat0 * 0.6
     lat2 = lat0 * 0.1
     s_end = float(rng.uniform(0.0015, 0.004))
-    plan.move(B, *hand_of(*k1), plan.move_time(*plan.pose[B], *hand_of(*k1)), "PutSomethingSomewhere")
-    t_aimed = plan.t[B]
-    # the carry from the ready pose is one movement; the person starts aligning X
-    # once it is within a hand's width of Y's connector (drawn per join): before
-    # that X is carried, not yet approached to Y
-    t_homing = _homing_time(plan, B, path, float(rng.uniform(0.07, 0.11)))
-    plan.move(B, *hand_of(*k2), plan.dur(0.35), "PutSomethingSomewhere")
-    t_touch = plan.t[B]           # X's box now rests ``gap`` off Y's, turned th0 out of line
-    _both(plan, t_homing, t_touch, "approaching")
+    style = plan.style
+    d_carry = plan.move_time(*plan.pose[B], *hand_of(*k1))
+    reach = None if not style.continuous else float(rng.uniform(0.07, 0.11))
     grid = np.linspace(0, 1, 13)
     sts = np.array([path.s_touch(th0 + (th_res - th0) * g, lat0 + (lat1 - lat0) * g) for g in grid])
 
@@ -184,12 +183,35 @@ def _push_in(plan: Plan, B: str, path: _Insertion) -> float:
         ss = np.interp(u, grid, sts) + gap
         out = [hand_of(s, th, lat0 + (lat1 - lat0) * uu) for s, th, uu in zip(ss, ths, u)]
         return np.array([p for p, _ in out]), np.array([q for _, q in out])
-    plan.add(B, revolve, plan.dur(0.5 + 1.2 * (th0 - th_res)), "PutSomethingSomewhere",
-             hand_of(sts[-1] + gap, th_res, lat1))
-    t_in_line = plan.t[B]         # turned into line (th_res): from here the pin goes in
-    _both(plan, t_touch, t_in_line, "turning")
+
+    turned = hand_of(sts[-1] + gap, th_res, lat1)
     k4 = hand_of(s_end, th_res, lat2)
-    plan.move(B, *k4, plan.dur(0.45), "PutSomethingSomewhere")
+    d_last, d_turn, d_push = plan.dur(0.35), plan.dur(0.5 + 1.2 * (th0 - th_res)), plan.dur(0.45)
+    if style.continuous:
+        # one movement from the ready pose to the pin in its hole
+        ready = plan.pose[B]
+        t_aimed, t_touch, t_in_line, _ = plan.chain(B, [
+            (lerp_motion(*ready, *hand_of(*k1)), d_carry), (lerp_motion(*hand_of(*k1), *hand_of(*k2)), d_last),
+            (revolve, d_turn), (lerp_motion(*turned, *k4), d_push)], "PutSomethingSomewhere", k4)
+        t_homing = _homing_time(plan, B, path, reach)
+    else:
+        plan.move(B, *hand_of(*k1), d_carry, "PutSomethingSomewhere")
+        t_aimed = plan.t[B]
+        # the carry from the ready pose is one movement; the person starts aligning X
+        # once it is within a hand's width of Y's connector (drawn per join): before
+        # that X is carried, not yet approached to Y
+        t_homing = _homing_time(plan, B, path, float(rng.uniform(0.07, 0.11)))
+        plan.move(B, *hand_of(*k2), d_last, "PutSomethingSomewhere")
+        t_touch = plan.t[B]       # X's box now rests ``gap`` off Y's, turned th0 out of line
+        if style.rest_before_push:
+            plan.add(B, revolve, d_turn, "PutSomethingSomewhere", turned)
+            t_in_line = plan.t[B]     # turned into line (th_res): from here the pin goes in
+            plan.move(B, *k4, d_push, "PutSomethingSomewhere")
+        else:                     # the push flows out of the turn without a stop
+            t_in_line, _ = plan.chain(B, [(revolve, d_turn), (lerp_motion(*turned, *k4), d_push)],
+                                      "PutSomethingSomewhere", k4)
+    _both(plan, t_homing, t_touch, "approaching")
+    _both(plan, t_touch, t_in_line, "turning")
     # still, the part in place, waiting for the grip button: holding, as every still hold is
     plan.hold(B, max(0.0, rng.normal(plan.person.grip_delay, 0.02)), "Take")
     _both(plan, t_in_line, plan.t[B], "inserting")    # until the grip opens
@@ -227,7 +249,7 @@ def _let_go(plan: Plan, A: str, B: str, path: _Insertion) -> tuple[float, float]
         plan.root[m] = new_root
     hp, hq = plan.pose[A]
     plan.offset[A] = {m: relative(hp, hq, *plan.obj[m]) for m in plan.members(yo)}
-    plan.hold(B, plan.dur(0.06), "Release")
+    plan.hold(B, plan.dur(0.06), "Idle")         # open and still: table 2's Idle until the hand moves
     bp, bq = plan.pose[B]
     back = bp + path.o * float(rng.uniform(0.08, 0.14)) + np.array([0, 0, 0.05])
     plan.move(B, back, bq, plan.dur(0.6), "Release")
@@ -286,7 +308,7 @@ def put_down_step(plan: Plan, A: str, at, yaw_deg=0.0):
     # still, the part in place, waiting for the grip button: holding, as every still hold is
     plan.hold(A, max(0.0, rng.normal(plan.person.grip_delay, 0.02)), "Take")
     plan.open(A)
-    plan.hold(A, plan.dur(0.06), "Release")
+    plan.hold(A, plan.dur(0.06), "Idle")         # open and still until the hand moves away
     hp, hq = plan.pose[A]
     plan.move(A, hp + np.array([-0.05, 0, 0.12]), hq, plan.dur(0.6), "Release")
     plan.hold(A, plan.dur(0.5), "Idle")

@@ -10,10 +10,11 @@ import math
 import numpy as np
 
 from ...reasoner.geometry import quat_multiply, quat_normalise, quat_rotate
-from ..poses import angle_between, compose, relative, slerp, yaw_quat
+from ..poses import angle_between, compose, minjerk, relative, slerp, yaw_quat
 from ..scene import Scene
-from .motion import Segment, blend_duration, blend_motion, lerp_motion
+from .motion import Segment, blend_duration, blend_motion, chain_motion, lerp_motion
 from .persons import Person
+from .styles import STYLES, Style
 
 __all__ = ["Plan", "HANDS", "GRASP_HEIGHT"]
 
@@ -26,8 +27,9 @@ GRASP_HEIGHT = (0.015, 0.03)
 class Plan:
     """The timeline builder; keeps a noise-free belief of where every part is."""
 
-    def __init__(self, scene: Scene, person: Person, rng: np.random.Generator):
+    def __init__(self, scene: Scene, person: Person, rng: np.random.Generator, style: Style | None = None):
         self.scene, self.person, self.rng = scene, person, rng
+        self.style = style or STYLES["reference"]
         top = scene.table.top
         self.rest = {"left": (np.array([scene.person_x + 0.28, 0.22, top + 0.18]), yaw_quat(-0.2)),
                      "right": (np.array([scene.person_x + 0.28, -0.22, top + 0.18]), yaw_quat(0.2))}
@@ -62,21 +64,26 @@ class Plan:
         for o, (op, oq) in self.offset[h].items():
             self.obj[o] = compose(hp, hq, op, oq)
 
-    def add(self, h, fn, dur, label, end_pose, shaped=True):
+    def add(self, h, fn, dur, label, end_pose, shaped=True, shape=None):
         """Append a segment of ``dur`` seconds to hand ``h``'s timeline, ending at ``end_pose``
-        (``fn`` and ``shaped`` as :class:`~.motion.Segment` takes them)."""
+        (``fn``, ``shaped`` and ``shape`` as :class:`~.motion.Segment` takes them; the shape
+        drawn from the style when not given). Returns the segment."""
         t0 = self.t[h]
-        self.segs[h].append(Segment(t0, t0 + dur, label, fn, shaped))
+        if shaped and shape is None:
+            shape = self.style.shape(self.rng)
+        seg = Segment(t0, t0 + dur, label, fn, shaped, shape) if shaped else Segment(t0, t0 + dur, label, fn, False)
+        self.segs[h].append(seg)
         self.t[h] = t0 + dur
         self.pose[h] = (np.asarray(end_pose[0], float), quat_normalise(np.asarray(end_pose[1], float)))
         self._follow(h)
+        return seg
 
     def hold(self, h, dur, label):
         """Hand ``h`` holds still for ``dur`` seconds."""
         if dur <= 0:
             return
         p, q = self.pose[h]
-        self.add(h, lerp_motion(p, q, p, q), dur, label, (p, q))
+        self.add(h, lerp_motion(p, q, p, q), dur, label, (p, q), shape=minjerk)    # still: no profile drawn
 
     def move(self, h, p, q, dur, label):
         """Hand ``h`` moves to pose ``(p, q)`` in ``dur`` seconds."""
@@ -88,8 +95,19 @@ class Plan:
         movement: the second part sets off at 50 to 80 % of the first (drawn), without a stop."""
         p0, q0 = self.pose[h]
         t2 = d1 * float(self.rng.uniform(0.5, 0.8))
-        self.add(h, blend_motion(p0, q0, via, p, q, d1, t2, d2), blend_duration(d1, t2, d2), label, (p, q),
-                 shaped=False)
+        self.add(h, blend_motion(p0, q0, via, p, q, d1, t2, d2, self.style.shape(self.rng)),
+                 blend_duration(d1, t2, d2), label, (p, q), shaped=False)
+
+    def chain(self, h, pieces, label, end_pose) -> list[float]:
+        """Hand ``h`` makes ``pieces`` (``(fn, seconds)``, each ``fn`` a path of its own
+        progress) as one movement with one speed profile, ending at ``end_pose``.
+        Returns the time each piece ends."""
+        fn, ends = chain_motion(pieces)
+        dur = float(sum(d for _, d in pieces))
+        seg = self.add(h, fn, dur, label, end_pose)
+        grid = np.linspace(0.0, 1.0, 2001)
+        prog = seg.shape(grid)                 # the time at which the shaped progress reaches each end
+        return [seg.t0 + dur * float(np.interp(e, prog, grid)) for e in ends]
 
     def sync(self, labels: dict):
         """The hand that is behind waits for the other, labelled ``labels[hand]``."""

@@ -1,12 +1,15 @@
-"""How the simulator's ground truth is made: from the script's phases, never from the rules.
+"""How the simulator's ground truth is made: the script's phases, and the world's state.
 
 The truth of a frame is read off the plan (:class:`~.timeline.Plan`) at the
-frame's time: what the simulated person is doing in its script there. No
-threshold of the rules (``epsilon_d``, ``epsilon_cos``, ``alpha``,
-``contact_margin``, ...), no contact test and no connectable test is used:
-those make the world's ``held``, ``contacts``, ``connectable`` and snap
-events (:mod:`..physics`) and the recogniser's flags, and a truth made with
-them would only measure tracking noise.
+frame's time: what the simulated person is doing in its script there
+(:func:`truth_at`). The plan knows no threshold of the rules. Which two-hand
+activity a join is in, though, is what table 4 of the paper defines it to
+be over the true state of the world (:func:`two_hand_truth`): a pair whose
+connectors the world finds connectable is in PinInHole, a pair that touches
+in Revolve, and a pair brought together without either in Approach. The
+world (:mod:`..physics`) applies it, frame by frame, with the contacts and
+connectable pairs it writes into the recording, so the truth of a recording
+never contradicts the flags it gives.
 
 Per hand: the label of the hand's timeline segment the time falls in, which
 the script writes as it plans each motion.
@@ -57,18 +60,21 @@ inserting       ``PinInHole``  from the end of the turn: the push in along the
                                hand working alone
 ==============  =============  ================================================
 
-Where the script's boundaries and an observer's may differ, the truth keeps
-the script's intent and timing:
+The phases say when a join's two hands work together (from when X comes
+within aligning reach of Y until the grip opens); within them, and wherever
+both hands hold parts of different sub-assemblies, the world's state says
+which activity it is:
 
-- Approach -> Revolve: an observer with a contact tolerance sees the last
-  millimetres of the approach as touching; the person is still approaching
-  until it stops and starts to turn, so the truth says Approach there.
-- Revolve -> PinInHole: an observer's connectable test (connectors within
-  ``epsilon_d`` and ``epsilon_cos``) passes before the turn ends; the person
-  is still turning, so the truth says Revolve until the pin starts to go in.
-- The snap is the world's (noisy poses, the rules' thresholds); the truth's
-  PinInHole ends when the script opens the grip, whether the world snapped
-  or not.
+- the world finds a connector pair of the two held sub-assemblies
+  connectable (equations 1 and 2 with the world's own thresholds, the VR
+  engine's): PinInHole, whatever the script's phase (a turn that ends in line
+  is connectable before the push starts);
+- they touch (the world's contacts): Revolve;
+- neither, within the join's phases: Approach (a turn made with a gap
+  between the parts is no Revolve).
+
+The hand channels stay the script's: a movement's label begins in the frame
+the hand begins to move and ends in the frame it stops.
 """
 from __future__ import annotations
 
@@ -76,11 +82,38 @@ import numpy as np
 
 from .motion import labels_at
 
-__all__ = ["BOTH_PHASES", "truth_at"]
+__all__ = ["BOTH_PHASES", "JOIN_PHASES", "truth_at", "two_hand_truth"]
 
 #: The two-hand phases of the join script and the activity each one is.
 BOTH_PHASES = {"waiting": "Idle", "approaching": "Approach", "turning": "Revolve",
                "inserting": "PinInHole"}
+#: The labels of a join's phases while the two hands work together (not the wait before).
+JOIN_PHASES = frozenset(BOTH_PHASES[p] for p in ("approaching", "turning", "inserting"))
+
+
+def two_hand_truth(phase: str | None, touching: bool, connectable: bool) -> str | None:
+    """The two-hand activity of a frame whose hands hold parts of different sub-assemblies.
+
+    ``phase`` is the script's label there (:func:`truth_at`), ``touching``
+    and ``connectable`` the world's state of the two held sub-assemblies.
+    Table 4 decides: connectable is PinInHole, touching Revolve, and within a
+    join's phases (:data:`JOIN_PHASES`) neither is Approach; elsewhere the
+    script's label stands (a wait far apart is Idle, a carry no activity).
+
+    >>> two_hand_truth("Revolve", touching=False, connectable=False)
+    'Approach'
+    >>> two_hand_truth("Approach", touching=False, connectable=True)
+    'PinInHole'
+    >>> two_hand_truth(None, touching=False, connectable=False) is None
+    True
+    """
+    if connectable:
+        return "PinInHole"
+    if touching:
+        return "Revolve"
+    if phase in JOIN_PHASES:
+        return "Approach"
+    return phase
 
 
 def truth_at(plan, t: np.ndarray, hands=("left", "right")) -> list[dict]:

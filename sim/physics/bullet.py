@@ -21,7 +21,7 @@ from ..poses import compose, frame_quat, relative
 from ..scene import Scene
 from ..scene.snap import plan_snaps
 from .engine import BulletClient, bullet_client, pybullet
-from .state import WorldState, connectable_of, frame_dict, grasp_target
+from .state import WorldState, connectable_of, frame_dict, grasp_target, observed_truth
 
 __all__ = ["PhysicsWorld", "play_physics", "bullet_client", "SUBSTEP", "TABLE_THICKNESS"]
 
@@ -232,7 +232,8 @@ def play_physics(demo: Demo, client: BulletClient | None = None):
         events = []
         opening = [h for i, h in enumerate(hands) if prev[i] == 1 and g[i] == 0]
         if opening:
-            for s in plan_snaps(w.state.pose, w.state.conns, w.state.held_state(opening), w.thr):
+            for s in plan_snaps(w.state.pose, w.state.conns, w.state.held_state(opening), w.thr,
+                                  w.state.connectable):
                 w.apply_snap(s, {h: (hp[i], hq[i]) for i, h in enumerate(hands)})
                 events.append({"type": "snap", "connectors": [s.moving, s.fixed]})
             for h in opening:
@@ -252,8 +253,10 @@ def play_physics(demo: Demo, client: BulletClient | None = None):
             if k == 0 or lp is None or np.max(np.abs(lp[0] - p)) > 2e-5 or np.max(np.abs(lp[1] - q)) > 2e-5:
                 objects[o] = {"pos": p, "quat": q}
                 last[o] = (p, q)
-        frames.append(frame_dict(demo.t[k], hands, hp, hq, g, objects, dict(w.state.held), w.contacts(),
-                                 connectable_of(w.state, hands), events, demo.truth[k]))
+        contacts, connectable = w.contacts(), connectable_of(w.state, hands)
+        frames.append(frame_dict(demo.t[k], hands, hp, hq, g, objects, dict(w.state.held), contacts,
+                                 connectable, events,
+                                 observed_truth(w.state, hands, demo.truth[k], contacts, connectable)))
     if client is None:
         c.disconnect()
     return frames

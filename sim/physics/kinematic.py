@@ -16,7 +16,7 @@ from ..humans import Demo
 from ..humans.aim import Aiming
 from ..poses import box_corners, compose, obb_overlap, relative
 from ..scene.snap import plan_snaps
-from .state import WorldState, connectable_of, frame_dict, grasp_target
+from .state import WorldState, connectable_of, frame_dict, grasp_target, observed_truth
 
 __all__ = ["play_kinematic", "contacts_of"]
 
@@ -88,7 +88,8 @@ def play_kinematic(demo: Demo):
         events = []
         opening = [h for i, h in enumerate(hands) if prev[i] == 1 and g[i] == 0]
         if opening:
-            for s in plan_snaps(state.pose, state.conns, state.held_state(opening), state.thr):
+            for s in plan_snaps(state.pose, state.conns, state.held_state(opening), state.thr,
+                                  state.connectable):
                 for m in state.members(s.moving_object):
                     state.pose[m] = compose(s.delta_pos, s.delta_quat, *state.pose[m])
                     moved.add(m)
@@ -113,7 +114,9 @@ def play_kinematic(demo: Demo):
         prev = g.copy()
         objects = {o: {"pos": state.pose[o][0], "quat": state.pose[o][1]}
                    for o in (state.pose if k == 0 else sorted(moved))}
-        frames.append(frame_dict(demo.t[k], hands, hp, hq, g, objects, dict(state.held),
-                                 contacts_of(state, moved if k else set(state.pose), cache),
-                                 connectable_of(state, hands), events, demo.truth[k]))
+        contacts = contacts_of(state, moved if k else set(state.pose), cache)
+        connectable = connectable_of(state, hands)
+        frames.append(frame_dict(demo.t[k], hands, hp, hq, g, objects, dict(state.held), contacts,
+                                 connectable, events,
+                                 observed_truth(state, hands, demo.truth[k], contacts, connectable)))
     return frames

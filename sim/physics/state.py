@@ -11,9 +11,10 @@ import math
 import numpy as np
 
 from ...reasoner.geometry import box_distance
+from ..humans.truth import two_hand_truth
 from ..scene.snap import HeldState, connectable_pairs
 
-__all__ = ["WorldState", "grasp_target", "connectable_of", "frame_dict"]
+__all__ = ["WorldState", "grasp_target", "connectable_of", "observed_truth", "frame_dict"]
 
 
 class WorldState:
@@ -28,6 +29,7 @@ class WorldState:
         self.root = {p.id: p.id for p in scene.parts}
         self.held: dict[str, str | None] = {}
         self.offset: dict[str, dict] = {}
+        self.connectable: frozenset = frozenset()   # connector pairs connectable in the last frame
 
     def members(self, o):
         """The parts of ``o``'s sub-assembly."""
@@ -65,13 +67,38 @@ def grasp_target(state: WorldState, hand_pos, hand: str):
 
 def connectable_of(state: WorldState, hands):
     """Matching connector pairs (sorted ``[a, b]`` refs) of the two held sub-assemblies
-    meeting the snap conditions; ``[]`` unless both hands hold different sub-assemblies."""
+    meeting the snap conditions, with the hysteresis of
+    :func:`~..scene.snap.connectable_pairs` from the frame before (kept in
+    ``state.connectable``); ``[]`` unless both hands hold different sub-assemblies."""
     held = [state.held.get(h) for h in hands]
     if len(held) != 2 or None in held or state.root[held[0]] == state.root[held[1]]:
+        state.connectable = frozenset()
         return []
     pairs = connectable_pairs(state.pose, state.conns, state.members(held[0]),
-                              state.members(held[1]), state.thr)
-    return sorted(sorted([a, b]) for _, a, b in pairs)
+                              state.members(held[1]), state.thr, state.connectable)
+    out = sorted(sorted([a, b]) for _, a, b in pairs)
+    state.connectable = frozenset(tuple(p) for p in out)
+    return out
+
+
+def observed_truth(state: WorldState, hands, truth: dict | None, contacts, connectable) -> dict | None:
+    """The script's truth of a frame with its two-hand label decided by the world's state.
+
+    Where both hands hold parts of different sub-assemblies, the two-hand
+    label is :func:`~..humans.truth.two_hand_truth` of the script's, of
+    whether ``contacts`` (the world's touching pairs this frame) link the two
+    sub-assemblies and of whether ``connectable`` (the world's pairs, as
+    :func:`connectable_of` gives them) is not empty.
+    """
+    if truth is None:
+        return None
+    held = [state.held.get(h) for h in hands]
+    if len(held) != 2 or None in held or state.root[held[0]] == state.root[held[1]]:
+        return truth
+    ra, rb = state.root[held[0]], state.root[held[1]]
+    touching = any({state.root[a], state.root[b]} == {ra, rb} for a, b in contacts)
+    both = two_hand_truth(truth.get("both"), touching, bool(connectable))
+    return truth if both == truth.get("both") else {**truth, "both": both}
 
 
 def frame_dict(t, hands, hpos, hquat, grip, objects, held, contacts, connectable, events, truth):

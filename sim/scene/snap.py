@@ -67,13 +67,20 @@ class HeldState:
 
 
 def connectable_pairs(poses: Mapping[str, Pose], connectors: Mapping[str, tuple[Connector, ...]],
-                      group_a, group_b, thresholds: Mapping[str, float]):
+                      group_a, group_b, thresholds: Mapping[str, float], keep=frozenset()):
     """Matching connector pairs between two groups of objects meeting the snap conditions.
 
+    A pair becomes connectable when its collision cubes touch and equations 1
+    and 2 hold (``epsilon_d``, ``epsilon_cos``); a pair in ``keep`` (refs
+    ``"a.ca"`` and ``"b.cb"``, either order: the pairs connectable in the frame
+    before) stays connectable while it is within ``epsilon_d_keep`` and
+    ``epsilon_cos_keep`` (hysteresis, as the reasoner derives the flag).
     Returns ``[(distance, "a.ca", "b.cb"), ...]`` sorted by distance.
     """
     eps_d = float(thresholds["epsilon_d"])
     eps_cos = float(thresholds["epsilon_cos"])
+    eps_d_keep = max(eps_d, float(thresholds.get("epsilon_d_keep", eps_d)))
+    eps_cos_keep = max(eps_cos, float(thresholds.get("epsilon_cos_keep", eps_cos)))
     half = np.full(3, float(thresholds.get("ccc_size", 0.02)) / 2)
     world_b = []
     for b in group_b:
@@ -95,17 +102,22 @@ def connectable_pairs(poses: Mapping[str, Pose], connectors: Mapping[str, tuple[
                     continue
                 d = pa - pb
                 dist = float(np.sqrt(d @ d))
-                if dist >= eps_d:
+                ra, rb = f"{a}.{ca.id}", f"{b}.{cb.id}"
+                kept = bool(keep) and ((ra, rb) in keep or (rb, ra) in keep)
+                if dist >= (eps_d_keep if kept else eps_d):
                     continue
                 wa = _conn_world(poses[a], ca)
                 wb = _conn_world(poses[b], cb)
-                if not connector_test(wa[0], wb[0], wa[1], wb[1], wa[2], wb[2],
-                                      epsilon_d=eps_d, epsilon_cos=eps_cos):
+                if kept:
+                    if not connector_test(wa[0], wb[0], wa[1], wb[1], wa[2], wb[2],
+                                          epsilon_d=eps_d_keep, epsilon_cos=eps_cos_keep):
+                        continue
+                elif not (connector_test(wa[0], wb[0], wa[1], wb[1], wa[2], wb[2],
+                                         epsilon_d=eps_d, epsilon_cos=eps_cos)
+                          and obb_overlap(wa[0], _frame(poses[a], ca), half,
+                                          wb[0], _frame(poses[b], cb), half)):   # the CCCs touch
                     continue
-                if not obb_overlap(wa[0], _frame(poses[a], ca), half,
-                                   wb[0], _frame(poses[b], cb), half):   # the CCCs touch
-                    continue
-                out.append((dist, f"{a}.{ca.id}", f"{b}.{cb.id}"))
+                out.append((dist, ra, rb))
     out.sort()
     return out
 
@@ -128,12 +140,13 @@ def mated_pose(fixed_pose: Pose, fixed_conn: Connector, moving_conn: Connector) 
 
 
 def plan_snaps(poses: Mapping[str, Pose], connectors: Mapping[str, tuple[Connector, ...]],
-               held_state: HeldState, thresholds: Mapping[str, float]) -> list[Snap]:
+               held_state: HeldState, thresholds: Mapping[str, float], keep=frozenset()) -> list[Snap]:
     """The snaps that happen in this frame.
 
     A hand that opens its grip on part X while the other hand holds part Y of
     another sub-assembly, with a connectable pair between the two
     sub-assemblies: X's sub-assembly snaps onto Y's (the nearest pair wins).
+    ``keep``: the pairs connectable in the frame before (:func:`connectable_pairs`).
     """
     snaps: list[Snap] = []
     for hand in held_state.opening:
@@ -144,7 +157,7 @@ def plan_snaps(poses: Mapping[str, Pose], connectors: Mapping[str, tuple[Connect
             if other == hand or y is None or held_state.root(y) == held_state.root(x):
                 continue
             pairs = connectable_pairs(poses, connectors, held_state.members(x),
-                                      held_state.members(y), thresholds)
+                                      held_state.members(y), thresholds, keep)
             if not pairs:
                 continue
             dist, mref, fref = pairs[0]

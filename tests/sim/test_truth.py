@@ -1,4 +1,4 @@
-"""The simulator's truth is the script's: its phases, never the rules' thresholds."""
+"""The simulator's truth: the script's phases for the hands, table 4 over the world's state for two."""
 import numpy as np
 import pytest
 
@@ -49,7 +49,7 @@ def _events(plan, h, v):
     return np.array([e[0] for e in plan.grips[h] if e[1] == v])
 
 
-def test_truth_does_not_change_with_the_rules_thresholds(tmp_path):
+def test_the_hands_truth_does_not_change_with_the_worlds_thresholds_the_pairs_follows_its_state(tmp_path):
     (tmp_path / "attributes.yaml").write_text(
         "thresholds: {epsilon_d: 0.035, epsilon_cos: 0.25, alpha: 0.2, contact_margin: 0.02}\n")
     altered = load_thresholds(load_rules([tmp_path]))
@@ -61,8 +61,37 @@ def test_truth_does_not_change_with_the_rules_thresholds(tmp_path):
     # the world does see the other thresholds (its contacts and connectable pairs differ) ...
     assert sum(a["contacts"] != b["contacts"] for a, b in zip(base, other)) > 20
     assert sum(a["connectable"] != b["connectable"] for a, b in zip(base, other)) > 20
-    # ... the truth does not
-    assert [f["truth"] for f in base] == [f["truth"] for f in other]
+    # ... the hands' truth does not: it is the script's
+    for h in ("left", "right"):
+        assert [f["truth"][h] for f in base] == [f["truth"][h] for f in other]
+    # the two hands' truth is table 4 over what the world says: it moves with the thresholds
+    assert sum(a["truth"]["both"] != b["truth"]["both"] for a, b in zip(base, other)) > 20
+    for frames in (base, other):
+        _both_truth_agrees_with_the_flags(frames)
+
+
+def _both_truth_agrees_with_the_flags(frames):
+    """Where both hands hold parts of different sub-assemblies in a join, the truth is PinInHole
+    exactly where the world gives connectable pairs, and Revolve where it gives contacts instead."""
+    joined = 0
+    for f in frames:
+        both = f["truth"]["both"]
+        if both not in ("Approach", "Revolve", "PinInHole"):
+            continue
+        joined += 1
+        if f["connectable"]:
+            assert both == "PinInHole", f["t"]
+        elif f["contacts"]:
+            assert both == "Revolve", f["t"]
+        else:
+            assert both == "Approach", f["t"]
+    assert joined > 100
+
+
+@pytest.mark.parametrize("style", ["reference", "gap", "flowing", "continuous"])
+def test_every_styles_two_hand_truth_agrees_with_the_flags_it_gives(style):
+    _, frames = frames_for(load_scene("truss_small"), 3, 4, style=style)
+    _both_truth_agrees_with_the_flags(frames)
 
 
 def test_the_plan_sees_no_threshold():
@@ -76,7 +105,9 @@ def test_the_plan_sees_no_threshold():
             assert word not in code.split('"""', 2)[-1], (mod.__name__, word)
 
 
-def test_hand_reach_ends_when_the_grip_closes_release_starts_when_it_opens(scripted):
+def test_hand_reach_ends_when_the_grip_closes_release_is_the_move_away_after_it_opens(scripted):
+    # table 2: Release moves (Move, nothing held or acted on, Open); the still frames between the
+    # grip opening and the hand moving away are Idle
     demo, t, truth, pose, grip = scripted
     for h in demo.hands:
         runs = _runs([x[h] for x in truth])
@@ -84,11 +115,14 @@ def test_hand_reach_ends_when_the_grip_closes_release_starts_when_it_opens(scrip
         for (a, _, i1), (b, _, _) in zip(runs, runs[1:]):
             if a == "Reach":
                 assert b == "Take" and np.min(np.abs(closes - t[i1])) < 2 / RATE
-        for lab, i0, i1 in runs:
+        for k, (lab, i0, i1) in enumerate(runs):
             if lab == "Reach":
                 assert not grip[h][i0:i1].any()
             if lab == "Release":
-                assert np.min(np.abs(opens - t[i0])) < 2 / RATE and not grip[h][i0:i1].any()
+                before, j0, j1 = runs[k - 1]
+                assert before == "Idle" and _speed(pose[h], j0, j1).max() < 1e-6     # still, open
+                assert np.min(np.abs(opens - t[j0])) < 2 / RATE and not grip[h][i0:i1].any()
+                assert _speed(pose[h], i0, i1).max() > 0.05
         assert {"Reach", "Take", "Release", "Idle", "PutSomethingSomewhere"} <= {r[0] for r in runs}
 
 
