@@ -7,8 +7,9 @@ batch form on the frames of a chunk grouped by pair (:meth:`PairStage.fill_rows`
 The distance is that of the nearest connector pair that faces each other
 (forward axes less than 90 degrees apart with ``facing_cos`` 1; NaN, so far,
 when no pair does), or the held objects' centres' where an assembly has no
-connector; ObjectDistance is close when that distance is under ``alpha``,
-the pair lies along its own axis and does not recede. Connect is some
+connector; ObjectDistance is close when that distance is under ``alpha`` and
+the pair touches, is connectable, or lies along its own axis and does not
+recede. Connect is some
 connector pair meeting equations 1 and 2, unless the recording gives
 ``connectable``; Collide is two boxes within the contact margin, unless it
 gives ``contacts``; each derived flag with hysteresis (:meth:`PairStage.fill`).
@@ -83,8 +84,9 @@ class PairStage:
         flag switches on where its test passes (the Connect-flag: equations 1
         and 2 with ``epsilon_d`` and ``epsilon_cos``; the Collide-flag: boxes
         within ``contact_margin``) and stays on while the looser test passes
-        (``epsilon_d_keep`` and ``epsilon_cos_keep``; ``contact_keep``), from
-        one frame to the next of the same pair (hysteresis).
+        (``epsilon_d_keep`` and ``epsilon_cos_keep``; ``contact_keep``; each at
+        least the bound it switches on at), from one frame to the next of the
+        same pair (hysteresis).
         """
         th, geo = self.th, self.geo
         ma, mb, ha, hb = key
@@ -94,8 +96,9 @@ class PairStage:
         connect_on, connect_keep = np.zeros(F, np.bool_), np.zeros(F, np.bool_)
         if conns is not None:
             kernels.pair_geometry(obj_pos, axes, conns[0], conns[1], conns[2], th.epsilon_d,
-                                  th.epsilon_cos, th.epsilon_d_keep, th.epsilon_cos_keep,
-                                  th.facing_cos, distance, offset, inline, connect_on, connect_keep)
+                                  th.epsilon_cos, max(th.epsilon_d_keep, th.epsilon_d),
+                                  max(th.epsilon_cos_keep, th.epsilon_cos), th.facing_cos, distance, offset, inline,
+                                  connect_on, connect_keep)
         else:
             kernels.pair_distance(obj_pos, ha, hb, distance, connect_on)
         touch_on, touch_keep = np.zeros(F, np.bool_), np.zeros(F, np.bool_)
@@ -107,13 +110,8 @@ class PairStage:
             # the rules define it and the simulator's worlds test it
             kernels.assemblies_touch_run(obj_pos, axes, arr[0], arr[1], geo.half, 0.5 * th.contact_margin,
                                          touch_on)
-            kernels.assemblies_touch_run(obj_pos, axes, arr[0], arr[1], geo.half, 0.5 * th.contact_keep,
-                                         touch_keep)
-        # ObjectDistance: close when the facing pair is within alpha, lies on its own axis (within
-        # acos(approach_heading), unless its connectors are within epsilon_d), and does not recede
-        recede = ((vel[:, 0] - vel[:, 1]) * offset).sum(axis=1) if vel.shape[1] == 2 else np.zeros(F)
-        out.close[:] = ((distance < th.alpha) & ((inline >= th.approach_heading) | (distance < th.epsilon_d))
-                        & (recede <= th.recede_speed))
+            kernels.assemblies_touch_run(obj_pos, axes, arr[0], arr[1], geo.half,
+                                         0.5 * max(th.contact_keep, th.contact_margin), touch_keep)
         last, was_conn, was_coll = self._flags.get(key, (-2, False, False))
         for k in range(F):
             cn, ct = connectable[k], contacts[k]
@@ -130,6 +128,12 @@ class PairStage:
             out.connect_given[k], out.collide_given[k] = cn is not None, ct is not None
             last, was_conn, was_coll = frames[k], conn, coll
         self._flags[key] = (last, was_conn, was_coll)
+        # ObjectDistance: close when the facing pair is within alpha and together (touching or
+        # connectable), or else coming together: it lies along its own axis (within
+        # acos(approach_heading), unless its connectors are within epsilon_d) and does not recede
+        recede = ((vel[:, 0] - vel[:, 1]) * offset).sum(axis=1) if vel.shape[1] == 2 else np.zeros(F)
+        coming = ((inline >= th.approach_heading) | (distance < th.epsilon_d)) & (recede <= th.recede_speed)
+        out.close[:] = (distance < th.alpha) & (out.connect | out.collide | coming)
 
     def fill_rows(self, out, rows, keys, first_frame, obj_pos, axes, vel, contacts, connectable):
         """Two-hand attributes of a chunk's frames ``rows`` (their pair ``keys``) into ``out``.
