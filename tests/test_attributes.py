@@ -24,7 +24,8 @@ def scene(n, hand_pos, hand_quat=None, grip=None, obj_pos=None, obj_quat=None, *
 
 
 KEYS = ["moving", "in_hand", "acted_on", "closed", "speed", "angular", "both_valid", "both_moving", "close",
-        "collide", "connect", "distance", "t", "line", "held_given", "collide_given", "connect_given"]
+        "collide", "connect", "distance", "t", "line", "held_given", "collide_given", "connect_given",
+        "edge_speed", "edge_angular"]
 
 
 def batch(c, size=4096, header=None):
@@ -374,3 +375,19 @@ def test_given_flags_are_written_as_given_and_said_to_be():
     assert a["held_given"][:30].all() and not a["held_given"][30:].any()
     for k in a:
         assert np.array_equal(a[k], st[k], equal_nan=True), k
+
+
+def test_a_connectable_or_touching_pair_is_close_however_it_moves():
+    # a pin pushed on past a connector that marks the hole's mouth moves away from it along the axis;
+    # connectable (given here), the pair is together, so close
+    n = 120
+    s = np.concatenate([np.full(40, 0.001), np.linspace(0.001, -0.04, 40), np.full(40, -0.04)])
+    hp, op, oq = _pin_on_axis(n, s)
+    given = [frozenset({((1, 0), (0, 0))})] * n
+    c = scene(n, hp, grip=np.ones((n, 2), int), obj_pos=op, obj_quat=oq, held=[(1, 0)] * n, connectable=given)
+    a = batch(c)
+    assert a["connect"].all() and a["close"].all()
+    # the same motion with nothing given or derived connectable: moving apart, not close
+    b = batch(scene(n, hp, grip=np.ones((n, 2), int), obj_pos=op, obj_quat=oq, held=[(1, 0)] * n,
+                    connectable=[frozenset()] * n, contacts=[frozenset()] * n))
+    assert not b["close"][55:70].any()
