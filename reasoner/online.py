@@ -104,7 +104,7 @@ class OnlineRecogniser:
             bc = self.both_table[both_code(a.both_moving, a.close, a.collide, a.connect)]
         else:
             bc = -1
-        return hc, bc, rows, a.speed
+        return hc, bc, rows, a.edge_speed, a.edge_angular
 
     def _finish(self, a, bc, hd, hc) -> tuple[FrameLabels, list[Segment]]:
         """A frame the onset stage has finished: its hand codes ``hc``, the trees' ``hd`` and ``bc``."""
@@ -122,9 +122,9 @@ class OnlineRecogniser:
         onsets = self.onsets
         final = []                        # hand codes and attributes of the frames whose onsets are known
         for a in attrs:
-            hc, bc, at, sp = self._codes(a)
+            hc, bc, at, sp, an = self._codes(a)
             self.held.append((a, bc, hc))
-            done = onsets.push(hc, sp, at)
+            done = onsets.push(hc, sp, an, at)
             if done is not None:
                 final.append(done)
         if flush:

@@ -60,6 +60,8 @@ from __future__ import annotations
 
 from . import _numba_cache  # noqa: F401  (first: numba's cache folder, see there)
 
+import math
+
 import numpy as np
 from numba import njit
 from numba.extending import overload
@@ -121,27 +123,38 @@ def onset_takes(rules: Rules, classes: list[str]) -> dict[int, tuple[int, ...]]:
     return out
 
 
-def onset_step(codes, speed, attrs, i, prev, match, take, floor, settle, max_back):
-    """Frame ``i`` of every hand: if it sets off a movement, relabel the frames before it;
-    if it is the first still frame after a movement whose speed still falls, it is the movement's.
+def onset_step(codes, speed, angular, attrs, i, prev, held, match, take, floor, settle, turn, max_back):
+    """Frame ``i`` of every hand: place the edges of the movements where the hand's speed crosses the floor.
 
     ``codes[j][h]`` activity indices (-1: unknown, no definition covers the
-    frame), ``speed[j][h]`` and ``attrs[j][r][h]`` (rows :data:`HAND_FIELDS`)
-    of frame j, hand h: frame ``i`` and the frames before it are changed in
-    place. ``prev[h]`` is each hand's activity at frame ``i - 1`` as labelled
-    and is left at frame ``i``'s; ``match[x][y]``: still activity x can set off
-    into moving activity y; ``take[y][r]``: what a frame relabelled y takes
-    (:func:`onset_takes`; -1 nothing, 0 or 1 the value, an object row's 1 the
-    object of frame ``i`` unless the frame acts on or holds one already); a
-    movement x keeps a still frame while its speed falls and is above
-    ``settle[x]``. A frame left unknown that holds and grips as the movement
-    does (:func:`_fits`) counts as one of its still activities: it is unknown
-    only because the hand was not yet, or no longer, Moving. Walks back at
-    most ``max_back`` frames, which must be in ``codes`` (or be all there are).
-    Plain Python on lists for one frame; compiled by numba (``onset_run``)
-    for the frames of a chunk, in arrays. In plain Python a frame's
-    ``attrs[j]`` may be a tuple of tuples (the rows as the attribute stage
-    made them): a frame it rewrites gets lists first (:func:`_writable`).
+    frame), ``speed[j][h]`` and ``angular[j][h]`` (the hand's linear and
+    angular speed over the short onset window) and ``attrs[j][r][h]`` (rows
+    :data:`HAND_FIELDS`) of frame j, hand h: frame ``i`` and the frames before
+    it are changed in place. ``prev[h]`` is each hand's activity at frame
+    ``i - 1`` as labelled and is left at frame ``i``'s; ``held[h]`` counts the
+    frames in a row this step has kept an activity going past where the trees
+    ended it. ``match[x][y]``: still activity x can set off into moving
+    activity y; ``take[y][r]``: what a frame relabelled y takes
+    (:func:`onset_takes`). A hand moves at the short scale where its speed is
+    above ``floor`` (at a movement's end: ``settle[x]``, the movement's own)
+    or its angular speed above ``turn``. At a change from a still activity x
+    to a movement y at frame i:
+
+    * if the hand moves at frame i, the frames before it that move too are y's
+      (walking back while they do, at most ``max_back``);
+    * if it does not, frame i is still x's: the trees' longer window saw the
+      movement coming before it began.
+
+    At a change from a movement x to a still activity y, the mirror: if the
+    hand still moves at frame i, frame i is x's; if it does not, the frames
+    before it that no longer moved are y's. An activity is kept going so for at
+    most ``max_back`` frames in a row. A frame left unknown that holds and
+    grips as the movement does (:func:`_fits`) counts as one of its still
+    activities: it is unknown only because the hand was not yet, or no longer,
+    Moving. Plain Python on lists for one frame; compiled by numba
+    (``onset_run``) for the frames of a chunk, in arrays. In plain Python a
+    frame's ``attrs[j]`` may be a tuple of tuples (the rows as the attribute
+    stage made them): a frame it rewrites gets lists first (:func:`_writable`).
     """
     C = len(match)
     lim = max(0, i - max_back)
@@ -150,22 +163,39 @@ def onset_step(codes, speed, attrs, i, prev, match, take, floor, settle, max_bac
         x = prev[h]
         prev[h] = y
         if x == y or not (-1 <= x < C and -1 <= y < C):
+            held[h] = 0
             continue
-        if (i >= 1 and x >= 0 and settle[x] < speed[i][h] < speed[i - 1][h]
-                and (match[y][x] if y >= 0 else _fits(attrs, i, h, take[x]))):
-            # movement x comes to rest in still activity y: while its speed still falls, frame i is x's
-            codes[i][h] = x
-            _writable(attrs, i)
-            _take(attrs, i, i - 1, h, take[x])
-            prev[h] = x
-        elif y >= 0 and (match[x][y] if x >= 0 else _fits(attrs, i - 1, h, take[y])):
+        if x >= 0 and take[x][_MOVING_ROW] == 1 and (match[y][x] if y >= 0 else _fits(attrs, i, h, take[x])):
+            # movement x ends in still activity y (or a frame unknown only for not moving)
+            if (speed[i][h] > settle[x] or angular[i][h] > turn) and held[h] < max_back:
+                codes[i][h] = x                   # the hand still moves: the movement goes on
+                _writable(attrs, i)
+                _take(attrs, i, i - 1, h, take[x])
+                prev[h] = x
+                held[h] += 1
+                continue
+            j = i - 1                             # the hand had already stopped: those frames are y's
+            while j >= lim and codes[j][h] == x and speed[j][h] <= settle[x] and angular[j][h] <= turn:
+                codes[j][h] = y
+                j -= 1
+            held[h] = 0
+        elif y >= 0 and take[y][_MOVING_ROW] == 1 and (match[x][y] if x >= 0 else _fits(attrs, i - 1, h, take[y])):
+            # still activity x (or a frame unknown only for not moving yet) sets off into movement y
+            if not (speed[i][h] > floor or angular[i][h] > turn) and held[h] < max_back:
+                codes[i][h] = x                   # the hand has not set off yet: still x
+                prev[h] = x
+                held[h] += 1
+                continue
             j = i - 1
-            while (j >= lim and codes[j][h] == x and speed[j][h] > floor and speed[j][h] < speed[j + 1][h]
+            while (j >= lim and codes[j][h] == x and (speed[j][h] > floor or angular[j][h] > turn)
                    and (x >= 0 or _fits(attrs, j, h, take[y]))):
                 codes[j][h] = y
                 _writable(attrs, j)
                 _take(attrs, j, i, h, take[y])
                 j -= 1
+            held[h] = 0
+        else:
+            held[h] = 0
 
 
 def _fits(attrs, j, h, take):
@@ -228,10 +258,11 @@ _compiled_step = njit(cache=True, error_model="numpy")(onset_step)
 
 
 @njit(cache=True, error_model="numpy")
-def onset_run(codes, speed, attrs, start, stop, prev, match, take, floor, settle, max_back):
-    """:func:`onset_step` compiled, for frames ``start`` to ``stop - 1`` of arrays codes, speed (N, H), attrs (N, 4, H)."""
+def onset_run(codes, speed, angular, attrs, start, stop, prev, held, match, take, floor, settle, turn, max_back):
+    """:func:`onset_step` compiled, for frames ``start`` to ``stop - 1`` of arrays codes, speed, angular (N, H)
+    and attrs (N, 4, H)."""
     for i in range(start, stop):
-        _compiled_step(codes, speed, attrs, i, prev, match, take, floor, settle, max_back)
+        _compiled_step(codes, speed, angular, attrs, i, prev, held, match, take, floor, settle, turn, max_back)
 
 
 class OnsetRefiner:
@@ -239,16 +270,19 @@ class OnsetRefiner:
 
     A frame is final once ``max_back`` frames follow it, and at least one (or at :meth:`flush`).
     ``pairs`` as :func:`onset_pairs` gives them, ``takes`` as
-    :func:`onset_takes` (default: Moving only). :meth:`push_chunk` runs the
-    step compiled over a chunk's arrays, :meth:`push` runs it on one frame
-    in plain Python (a call of compiled code costs more than the step); the
-    frames not final yet are kept as lists, and as arrays between chunks.
-    :meth:`from_rules` makes the stage of a model's rules, for both forms.
+    :func:`onset_takes` (default: Moving only); ``floor`` the speed above
+    which a hand moves at the short scale where a movement begins, ``settle``
+    where it ends (one for all, or one per class), ``turn`` the angular speed.
+    :meth:`push_chunk` runs the step compiled over a chunk's arrays,
+    :meth:`push` runs it on one frame in plain Python (a call of compiled code
+    costs more than the step); the frames not final yet are kept as lists, and
+    as arrays between chunks. :meth:`from_rules` makes the stage of a model's
+    rules, for both forms.
     """
 
     def __init__(self, pairs: dict[int, set[int]], floor: float, max_back: int, hands: int,
                  takes: dict[int, tuple[int, ...]] | None = None,
-                 settle: float | dict[int, float] | None = None):
+                 settle: float | dict[int, float] | None = None, turn: float = math.inf):
         size = 1 + max([k for k in pairs] + [m for v in pairs.values() for m in v], default=-1)
         self.match = np.zeros((size, size), np.bool_)
         self.take = np.full((size, len(HAND_FIELDS)), -1, np.int64)
@@ -264,7 +298,7 @@ class OnsetRefiner:
         # the frame-at-a-time form keeps Moving and HandState as bools, as the attributes give them
         self._take = [[v if r in _OBJECT_ROWS or v < 0 else bool(v) for r, v in enumerate(row)]
                       for row in self.take.tolist()]
-        self.floor, self.max_back, self.H = float(floor), int(max_back), hands
+        self.floor, self.max_back, self.H, self.turn = float(floor), int(max_back), hands, float(turn)
         # where each movement comes to rest: one floor for all, or one per class (the floor where none is given)
         by_class = settle if isinstance(settle, dict) else {}
         default = self.floor if settle is None or isinstance(settle, dict) else float(settle)
@@ -273,52 +307,64 @@ class OnsetRefiner:
         self.keep = max(1, self.max_back)  # frames kept: the walk back's, and the frame before a settling one
         self.codes: list = []         # the frames not final yet (the last ``keep`` at most)
         self.speed: list = []
+        self.angular: list = []
         self.attrs: list = []
         self.prev = [-1] * hands      # each hand's activity at the last frame, as labelled
+        self.held = [0] * hands       # frames in a row an activity has been kept going
 
     @classmethod
     def from_rules(cls, rules: Rules, classes: list[str], rate_hz: float, hands: int) -> "OnsetRefiner":
-        """The stage for a model's rules and classes (``onset_floor``, ``onset_max_back`` seconds, and
-        ``settle_floor``, or a movement's own ``settle_floor`` where its definition gives one)."""
+        """The stage for a model's rules and classes (``onset_floor``, ``onset_max_back`` seconds,
+        ``settle_floor``, or a movement's own ``settle_floor`` where its definition gives one, and
+        ``angular_off`` for turning)."""
         th = rules.thresholds
         defs = {a.name: a for a in rules.activities_for("hand")}
         settle = {i: (defs[c].settle_floor if c in defs and defs[c].settle_floor is not None
                       else th.settle_floor) for i, c in enumerate(classes)}
         return cls(onset_pairs(rules, classes), th.onset_floor, int(round(th.onset_max_back * rate_hz)),
-                   hands, onset_takes(rules, classes), settle)
+                   hands, onset_takes(rules, classes), settle, th.angular_off)
 
-    def push_chunk(self, codes, speed, attrs) -> tuple[np.ndarray, np.ndarray]:
-        """Add frames: codes, speed (n, H), attrs (n, 4, H). Returns the codes and attrs of the frames now final."""
+    def push_chunk(self, codes, speed, angular, attrs) -> tuple[np.ndarray, np.ndarray]:
+        """Add frames: codes, speed, angular (n, H), attrs (n, 4, H). Returns the codes and attrs of the frames
+        now final."""
         k, w = len(codes), len(self.codes)
         C = np.empty((w + k, self.H), np.int64)
         S = np.empty((w + k, self.H))
+        W = np.empty((w + k, self.H))
         A = np.empty((w + k, len(HAND_FIELDS), self.H), np.int64)
         if w:
-            C[:w], S[:w], A[:w] = self.codes, self.speed, self.attrs
-        C[w:], S[w:], A[w:] = codes, speed, attrs
+            C[:w], S[:w], W[:w], A[:w] = self.codes, self.speed, self.angular, self.attrs
+        C[w:], S[w:], W[w:], A[w:] = codes, speed, angular, attrs
         prev = np.array(self.prev, np.int64)
-        onset_run(C, S, A, w, w + k, prev, self.match, self.take, self.floor, self.settle, self.max_back)
-        self.prev = prev.tolist()
+        held = np.array(self.held, np.int64)
+        onset_run(C, S, W, A, w, w + k, prev, held, self.match, self.take, self.floor, self.settle, self.turn,
+                  self.max_back)
+        self.prev, self.held = prev.tolist(), held.tolist()
         cut = w + k - min(w + k, self.keep)
-        self.codes, self.speed, self.attrs = C[cut:].tolist(), S[cut:].tolist(), A[cut:].tolist()
+        self.codes, self.speed, self.angular = C[cut:].tolist(), S[cut:].tolist(), W[cut:].tolist()
+        self.attrs = A[cut:].tolist()
         return C[:cut], A[:cut]
 
-    def push(self, codes, speed, attrs) -> tuple[list, list] | None:
-        """Add one frame (H codes, H speeds, 4 rows of H attributes); the codes and attrs of the frame now final, or None.
+    def push(self, codes, speed, angular, attrs) -> tuple[list, list] | None:
+        """Add one frame (H codes, H speeds and angular speeds, 4 rows of H attributes); the codes and attrs of
+        the frame now final, or None.
 
         ``attrs`` may be a tuple of 4 tuples: it comes out as it went in
         unless the rule rewrote the frame (then lists; :func:`onset_step`).
         """
-        cs, ss, at = self.codes, self.speed, self.attrs
+        cs, ss, ws, at = self.codes, self.speed, self.angular, self.attrs
         codes = list(codes)
         cs.append(codes)
         ss.append(speed)
+        ws.append(angular)
         at.append(attrs)
-        if codes != self.prev:         # a hand's activity changed (few frames): an onset may be found
-            onset_step(cs, ss, at, len(cs) - 1, self.prev, self._match, self._take, self.floor, self._settle,
-                       self.max_back)
+        if codes != self.prev:         # a hand's activity changed (few frames): an edge may move
+            onset_step(cs, ss, ws, at, len(cs) - 1, self.prev, self.held, self._match, self._take, self.floor,
+                       self._settle, self.turn, self.max_back)
+        else:
+            self.held = [0] * self.H
         if len(cs) > self.keep:
-            del ss[0]
+            del ss[0], ws[0]
             return cs.pop(0), at.pop(0)
         return None
 
@@ -326,7 +372,7 @@ class OnsetRefiner:
         """The codes (m, H) and attrs (m, 4, H) of the frames not final yet (the recording has ended)."""
         codes = np.array(self.codes, np.int64).reshape(-1, self.H)
         attrs = np.array(self.attrs, np.int64).reshape(-1, len(HAND_FIELDS), self.H)
-        self.codes, self.speed, self.attrs = [], [], []
+        self.codes, self.speed, self.angular, self.attrs = [], [], [], []
         return codes, attrs
 
     def flush_frames(self) -> list[tuple[list, list]]:
@@ -339,9 +385,13 @@ class OnsetRefiner:
 
 def refine_onsets(codes: np.ndarray, speed: np.ndarray, attrs: np.ndarray, pairs: dict[int, set[int]],
                   takes: dict[int, tuple[int, ...]] | None, floor: float,
-                  max_back: int, settle: float | dict[int, float] | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """The refined codes (n, H) and attrs (n, 4, H) of a whole recording's frames; new arrays."""
-    r = OnsetRefiner(pairs, floor, max_back, codes.shape[1], takes, settle)
-    c, a = r.push_chunk(codes, speed, attrs)
+                  max_back: int, settle: float | dict[int, float] | None = None,
+                  angular: np.ndarray | None = None, turn: float = math.inf) -> tuple[np.ndarray, np.ndarray]:
+    """The refined codes (n, H) and attrs (n, 4, H) of a whole recording's frames; new arrays.
+
+    ``angular`` (n, H): the hands' angular speeds (default: none turn)."""
+    r = OnsetRefiner(pairs, floor, max_back, codes.shape[1], takes, settle, turn)
+    angular = np.zeros(np.shape(speed)) if angular is None else angular
+    c, a = r.push_chunk(codes, speed, angular, attrs)
     c2, a2 = r.flush()
     return np.concatenate([c, c2]), np.concatenate([a, a2])

@@ -297,7 +297,7 @@ def _refined(attrs, model: ActivityModel, header: Header):
         if a is not None:
             hc, bc = model.label_codes(a)
             pending.append((a, hc, bc))
-            c, _ = onsets.push_chunk(hc, a.speed, hand_attributes(a))
+            c, _ = onsets.push_chunk(hc, a.edge_speed, a.edge_angular, hand_attributes(a))
         else:                                  # the recording has ended: every frame is final
             c, _ = onsets.flush()
         final_c = np.concatenate([final_c, c])

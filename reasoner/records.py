@@ -45,13 +45,13 @@ class ObjectSpec:
 @dataclass(frozen=True)
 class Header:
     """A recording's header: nominal rate, hands, objects (with sizes and connectors), axes, free text."""
-    rate_hz: float
-    hands: tuple[str, ...]
-    objects: tuple[ObjectSpec, ...]
-    axes: str = "z-up"
-    task: str = ""
-    source: str = ""
-    extra: dict = field(default_factory=dict, compare=False)
+    rate_hz: float                     # nominal frames a second (frames may still come unevenly)
+    hands: tuple[str, ...]             # "left", "right": one or both
+    objects: tuple[ObjectSpec, ...]    # every object that can appear in a frame
+    axes: str = "z-up"                 # of the file; the reader has converted Unity's
+    task: str = ""                     # free text
+    source: str = ""                   # which application or generator wrote it
+    extra: dict = field(default_factory=dict, compare=False)     # fields the format does not name
 
 
 @dataclass
@@ -123,6 +123,10 @@ class Attributes:
     collide: np.ndarray       # (n,) bool: Collide-flag
     connect: np.ndarray       # (n,) bool: Connect-flag
     distance: np.ndarray      # (n,) float64 distance between the held objects, nan when not both_valid
+    # the hand's speeds over the short onset window (``onset_window``), which place where a
+    # movement begins and ends (reasoner/onsets.py); None: not measured
+    edge_speed: np.ndarray | None = None      # (n, H) float64 m/s
+    edge_angular: np.ndarray | None = None    # (n, H) float64 rad/s
     # where each attribute came from: given by the recording (True) or derived by the rules
     # (None: derived everywhere)
     held_given: np.ndarray | None = None     # (n,) bool: ObjectInHand is the recording's ``held``
@@ -134,6 +138,9 @@ class Attributes:
         for name in ("held_given", "collide_given", "connect_given"):
             if getattr(self, name) is None:
                 setattr(self, name, np.zeros(n, bool))
+        for name, like in (("edge_speed", self.speed), ("edge_angular", self.angular)):
+            if getattr(self, name) is None:
+                setattr(self, name, np.array(like, float, copy=True))
 
     def __len__(self) -> int:
         return len(self.t)

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass, field, fields
-from typing import NamedTuple
+from collections import namedtuple
 
 from .errors import VrdemoError
 
@@ -66,6 +66,7 @@ class Thresholds:
     contact_margin: float
     contact_keep: float
     # the stage after the trees (reasoner/onsets.py)
+    onset_window: float
     onset_floor: float
     onset_max_back: float
     settle_floor: float
@@ -84,18 +85,10 @@ class Thresholds:
         return HandThresholds(*(getattr(self, n) for n in HandThresholds._fields))
 
 
-class HandThresholds(NamedTuple):
-    """The thresholds the per-hand kernels read, by name (a named tuple, which compiled code takes)."""
-    speed_on: float
-    speed_off: float
-    angular_on: float
-    angular_off: float
-    acted_on_radius: float
-    approach_speed: float
-    approach_heading: float
-    acted_on_hold: float
-    recede_speed: float
-    grasp_radius: float
+#: The thresholds the per-hand kernels read, by name (a named tuple, which compiled code takes).
+HandThresholds = namedtuple("HandThresholds", (
+    "speed_on", "speed_off", "angular_on", "angular_off", "acted_on_radius", "approach_speed",
+    "approach_heading", "acted_on_hold", "recede_speed", "grasp_radius"))
 
 
 #: Every threshold a rules folder must give (the packaged ``attributes.yaml`` gives them all).

@@ -12,17 +12,26 @@ thresholds:
   speed_off: 0.02         # m/s: a moving hand stops below this (and below angular_off)
   angular_on: 0.60        # rad/s: a hand turning in place (revolving a part) is Moving
   angular_off: 0.30       # rad/s
-  # A movement's first frames, while the speed is still rising from rest,
-  # belong to the movement that follows, and its last frames, while the speed
-  # falls to rest, to the movement (see reasoner/onsets.py). Below one floor the
-  # hand is at rest: 15 mm/s, about the 99th percentile of a still hand's
-  # smoothed speed under the simulated people's tracking noise and tremor. On
-  # synthetic movements of known start and end (five speed profiles, 5 to 40 cm,
-  # 0.4 to 1.4 s, three levels of noise; docs/accuracy.md) the labels' starts
-  # and ends then lie within 1 frame of the true ones at the median.
-  onset_floor: 0.015      # m/s: below this the speed is rest, not a rising movement
-  onset_max_back: 0.40    # s: how far back before a recognised movement its onset is looked for
-  settle_floor: 0.015     # m/s: below this the movement has come to rest (a movement's definition may give its own)
+  # Where a movement begins and ends (reasoner/onsets.py): Moving's window of
+  # 0.3 s is long enough that tremor and tracking noise never make a still hand
+  # move, but a centred window spreads a movement's start and end over half
+  # its length (13 frames) either way. The edges are placed with the hand's
+  # speeds over a short window instead: a movement begins where the hand sets
+  # off (its speed over onset_window above onset_floor, or its angular speed
+  # above angular_off) and ends where it comes to rest (below settle_floor).
+  # Chosen on synthetic movements of known start and end (benchmarks/accuracy.py
+  # edges: six speed profiles, 5 to 40 cm, 0.4 to 1.4 s, three levels of noise)
+  # and the simulated people's tuning styles (docs/accuracy.md): the labels'
+  # edges lie within 1 to 3 frames of the true ones at the median, for minimum-
+  # jerk, sine, trapezoid and brisk movements alike. 15 mm/s is the 99th
+  # percentile of a still hand's speed over the short window with 0.6 mm of
+  # tracking noise a frame (a typical simulated person), and its median with
+  # 1.5 mm (the noisiest): a noisier hand's edges may reach further out, never
+  # more than onset_max_back.
+  onset_window: 0.14      # s, centred window of the speeds that place a movement's edges
+  onset_floor: 0.015      # m/s: over onset_window, above this the hand has set off
+  onset_max_back: 0.40    # s: how far an edge may move from where the trees put it
+  settle_floor: 0.015     # m/s: ... and below this it has come to rest (a movement's definition may give its own)
   # ObjectActedOn (table 1: the object the hand approaches, distance -> 0).
   acted_on_radius: 1.00   # m from the hand to the object's box: a reach can start an arm's length away
   approach_speed: 0.02    # m/s the distance must shrink by for the hand to be approaching

@@ -108,8 +108,8 @@ def test_every_label_of_the_frames_csv_meets_its_definition_or_says_which_stage_
         with open(frames, newline="") as f:
             for row in csv.DictReader(f):
                 for hand in ("left", "right"):
-                    if row[f"{hand}_refined_by"]:
-                        assert row[f"{hand}_refined_by"] == "onsets" and row[hand], (name, row["t"], hand)
+                    if row[f"{hand}_refined_by"]:       # (it may have given the frame no activity)
+                        assert row[f"{hand}_refined_by"] == "onsets", (name, row["t"], hand)
                         refined += 1
                     elif row[hand]:
                         act = defs[("hand", row[hand])]

@@ -31,18 +31,19 @@ def test_tuple_rows_give_the_compiled_stage_and_stay_tuples_unless_rewritten():
     given = [tuple(tuple(row) for row in a) for a in attrs.tolist()]
     out = []
     for c, s, a in zip(codes.tolist(), speed.tolist(), given):
-        f = r.push(c, s, a)
+        f = r.push(c, s, [0.0, 0.0], a)
         if f is not None:
             out.append(f)
     c, a = r.flush()
     got_c = [f[0] for f in out] + c.tolist()
     got_a = [[list(row) for row in f[1]] for f in out] + a.tolist()
     assert np.array_equal(got_c, want_c) and np.array_equal(got_a, want_a)
-    # a frame comes out as the very tuple it went in as, unless the rule relabelled it (then lists)
-    rewritten = (want_c[:len(out)] != codes[:len(out)]).any(1)
-    assert ((want_a != attrs).any(axis=(1, 2)) <= (want_c != codes).any(1)).all()
-    kept = [f[1] is g for f, g in zip(out, given)]
-    assert rewritten.any() and not rewritten.all()
-    assert kept == (~rewritten).tolist()
+    # a frame comes out as the very tuple it went in as unless the rule gave it a movement's values
+    # (then lists); only a relabelled frame's values change
+    changed = (want_a[:len(out)] != attrs[:len(out)]).any(axis=(1, 2))
+    assert (changed <= (want_c[:len(out)] != codes[:len(out)]).any(1)).all()
+    kept = np.array([f[1] is g for f, g in zip(out, given)])
+    assert changed.any() and kept.any()
+    assert not (kept & changed).any()
     assert all(type(f[1]) is list and all(type(row) is list for row in f[1])
-               for f, w in zip(out, rewritten) if w)
+               for f, w in zip(out, changed) if w)

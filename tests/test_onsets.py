@@ -1,4 +1,5 @@
-"""The onset stage: one step, run over chunks or frame by frame, gives the same labels and attributes."""
+"""The onset stage: one step, run over chunks or frame by frame, gives the same labels (and its own copy of the
+attributes)."""
 import itertools
 
 import numpy as np
@@ -13,18 +14,23 @@ TAKES = {1: (1, 0, 1, 0), 2: (1, -1, 0, -1), 4: (1, 1, -1, 1)}
 OBJECT_ROWS = [k for k, (_, f) in enumerate(HAND_FIELDS) if f in ("in_hand", "acted_on")]
 
 
-def reference(codes, speed, attrs, pairs, takes, floor, max_back, settle=None):
+def reference(codes, speed, attrs, pairs, takes, floor, max_back, settle=None, angular=None, turn=np.inf):
     """The rule written plainly over a whole recording (one hand).
 
-    Walk back from each onset; and a still frame after a movement whose speed
-    still falls is the movement's. ``attrs`` (n, 4): a relabelled frame takes
-    ``takes[y]`` (-1 nothing; an object row's 1 the object of the onset frame,
-    or of the frame before a settling one, unless it has one). An unknown
-    frame (-1) that holds and grips as the movement's take says stands for one
-    of its still activities.
+    At a change from a still activity to a movement: if the hand moves at the
+    short scale there (speed above ``floor``, or angular speed above ``turn``),
+    the frames before it where it moves too are the movement's; if it does not,
+    the still activity goes on (at most ``max_back`` frames in a row). At a
+    change from a movement to a still activity, the mirror with the movement's
+    floor ``settle``. ``attrs`` (n, 4): a frame given to a movement takes
+    ``takes[y]`` in the stage's own copy (-1 nothing; an object row's 1 the
+    object of the onset frame, or of the frame before a continued one, unless
+    it has one). An unknown frame (-1) that holds and grips as the movement's
+    take says stands for one of its still activities.
     """
     out, att = codes.copy(), attrs.copy()
     settle = floor if settle is None else settle
+    angular = np.zeros(len(codes)) if angular is None else angular
     moving = {m for ms in pairs.values() for m in ms}
 
     def take(j, y, src):
@@ -40,60 +46,78 @@ def reference(codes, speed, attrs, pairs, takes, floor, max_back, settle=None):
     def still_of(c, j, y):
         if c == -1:
             held, grip = takes.get(y, (1, -1, -1, -1))[1], takes.get(y, (1, -1, -1, -1))[3]
-            return (y in moving and (held < 0 or (att[j, 1] >= 0) == (held == 1))
+            return (j >= 0 and y in moving and (held < 0 or (att[j, 1] >= 0) == (held == 1))
                     and (grip < 0 or att[j, 3] == grip))
         return y in pairs.get(c, ())
 
-    prev = -1
+    prev, held = -1, 0
     for k in range(len(out)):
         x, y = prev, int(codes[k])
         prev = y
         if x == y:
+            held = 0
             continue
-        if x >= 0 and still_of(y, k, x) and k >= 1 and settle < speed[k] < speed[k - 1]:
-            out[k] = x
-            take(k, x, att[k - 1].copy())
-            prev = x
-        elif y >= 0 and k >= 1 and still_of(x, k - 1, y):
+        if x >= 0 and x in moving and still_of(y, k, x):
+            if (speed[k] > settle or angular[k] > turn) and held < max_back:
+                out[k] = x
+                take(k, x, att[k - 1].copy())
+                prev, held = x, held + 1
+                continue
             j = k - 1
-            while j >= max(0, k - max_back) and out[j] == x and still_of(x, j, y) and floor < speed[j] < speed[j + 1]:
+            while j >= max(0, k - max_back) and out[j] == x and speed[j] <= settle and angular[j] <= turn:
+                out[j] = y
+                j -= 1
+        elif y >= 0 and y in moving and still_of(x, k - 1, y):
+            if not (speed[k] > floor or angular[k] > turn) and held < max_back:
+                out[k] = x
+                prev, held = x, held + 1
+                continue
+            j = k - 1
+            while (j >= max(0, k - max_back) and out[j] == x and (speed[j] > floor or angular[j] > turn)
+                   and still_of(x, j, y)):
                 out[j] = y
                 take(j, y, attrs[k])
                 j -= 1
+        held = 0
     return out, att
 
 
 def sample(n, rng):
-    """Runs of still and moving activities, speeds that rise and fall, attributes of each run."""
+    """Runs of still and moving activities, speeds that rise and fall, turns now and then, attributes."""
     codes = np.repeat(rng.integers(-1, 5, n // 4 + 1), rng.integers(1, 9, n // 4 + 1))[:n]
     codes = np.concatenate([codes, np.zeros(max(0, n - len(codes)), int)])
     speed = np.abs(np.cumsum(rng.normal(0, 0.01, n))) + rng.uniform(0, 0.004, n)
+    angular = rng.uniform(0, 0.2, n) * (rng.random(n) < 0.9) + rng.uniform(0, 1.0, n) * (rng.random(n) < 0.1)
     attrs = np.stack([rng.integers(0, 2, n), rng.integers(-1, 4, n), rng.integers(-1, 4, n),
                       rng.integers(0, 2, n)], 1)
     return (np.stack([codes, codes[::-1]], 1), np.stack([speed, speed[::-1]], 1),
-            np.stack([attrs, attrs[::-1]], 2))
+            np.stack([angular, angular[::-1]], 1), np.stack([attrs, attrs[::-1]], 2))
 
 
 @pytest.mark.parametrize("max_back", [0, 1, 4, 9])
 def test_chunks_and_frames_give_the_plain_rule(max_back):
     rng = np.random.default_rng(5)
-    codes, speed, attrs = sample(1200, rng)
-    plain = [reference(codes[:, h], speed[:, h], attrs[:, :, h], PAIRS, TAKES, 0.005, max_back, 0.008)
-             for h in range(2)]
+    codes, speed, angular, attrs = sample(1200, rng)
+    plain = [reference(codes[:, h], speed[:, h], attrs[:, :, h], PAIRS, TAKES, 0.012, max_back, 0.016,
+                       angular[:, h], 0.3) for h in range(2)]
     want, want_a = np.stack([p[0] for p in plain], 1), np.stack([p[1] for p in plain], 2)
-    assert (want != codes).any() or max_back == 0      # some onsets are moved
-    assert (want_a != attrs).any() or max_back == 0    # and their attributes rewritten
-    settled = np.isin(codes, list(PAIRS)) & ~np.isin(want, list(PAIRS))
-    assert settled.sum() > 15                          # still frames after a movement are the movement's
-    assert ((codes == -1) & (want >= 0)).sum() >= 8    # and so are unknown frames that hold and grip as it does
-    got = refine_onsets(codes, speed, attrs, PAIRS, TAKES, 0.005, max_back, 0.008)
+    if max_back:
+        onsets = np.isin(codes, list(PAIRS) + [-1]) & np.isin(want, [1, 2, 4])
+        assert onsets.sum() > 15                       # frames before a movement where the hand moved
+        ends = np.isin(codes, list(PAIRS)) & np.isin(want, [1, 2, 4])
+        assert ends.sum() > 15                         # frames after it where it still moved
+        late = np.isin(codes, [1, 2, 4]) & ~np.isin(want, [1, 2, 4])
+        assert late.sum() > 5                          # movement frames where it had not set off, or stopped
+        assert ((codes == -1) & (want >= 0)).sum() >= 8     # unknown frames that hold and grip as a movement does
+        assert (want_a != attrs).any()                 # the stage's own copy of the attributes moved
+    got = refine_onsets(codes, speed, attrs, PAIRS, TAKES, 0.012, max_back, 0.016, angular, 0.3)
     assert np.array_equal(got[0], want) and np.array_equal(got[1], want_a)
     # chunks of random sizes
-    r = OnsetRefiner(PAIRS, 0.005, max_back, 2, TAKES, 0.008)
+    r = OnsetRefiner(PAIRS, 0.012, max_back, 2, TAKES, 0.016, 0.3)
     got_c, got_a, s = [], [], 0
     while s < len(codes):
         e = s + int(rng.integers(1, 40))
-        c, a = r.push_chunk(codes[s:e], speed[s:e], attrs[s:e])
+        c, a = r.push_chunk(codes[s:e], speed[s:e], angular[s:e], attrs[s:e])
         got_c.append(c)
         got_a.append(a)
         s = e
@@ -101,10 +125,10 @@ def test_chunks_and_frames_give_the_plain_rule(max_back):
     assert np.array_equal(np.concatenate(got_c + [c]), want)
     assert np.array_equal(np.concatenate(got_a + [a]), want_a)
     # one frame at a time: each frame comes out max_back frames later (at least one)
-    r = OnsetRefiner(PAIRS, 0.005, max_back, 2, TAKES, 0.008)
+    r = OnsetRefiner(PAIRS, 0.012, max_back, 2, TAKES, 0.016, 0.3)
     out_c, out_a = [], []
     for i in range(len(codes)):
-        f = r.push(codes[i].tolist(), speed[i].tolist(), attrs[i].tolist())
+        f = r.push(codes[i].tolist(), speed[i].tolist(), angular[i].tolist(), attrs[i].tolist())
         assert (f is None) == (i < max(1, max_back))
         if f is not None:
             out_c.append(f[0])
@@ -115,7 +139,7 @@ def test_chunks_and_frames_give_the_plain_rule(max_back):
     assert np.array_equal(np.array(out_a + a.tolist()), want_a)
 
 
-def test_a_movement_takes_back_its_rising_frames_only():
+def test_a_movement_takes_back_the_frames_where_the_hand_had_set_off():
     codes = np.array([[3]] * 8 + [[4]] * 3)
     speed = np.array([[0.02], [0.01], [0.001], [0.006], [0.007], [0.009], [0.012], [0.02],
                       [0.05], [0.06], [0.07]])
@@ -127,15 +151,34 @@ def test_a_movement_takes_back_its_rising_frames_only():
         c, a = refine_onsets(codes, speed, attrs, pairs, TAKES, 0.005, max_back)
         return c[:, 0].tolist(), a[:, :, 0].tolist()
 
-    # back from the onset (frame 8) while the speed falls and stays over the floor: 7..3
+    # back from the onset (frame 8) while the hand moves over the floor: 7..3 (frame 2 is at rest)
     got, att = refined(PAIRS, 10)
     assert got == [3, 3, 3, 4, 4, 4, 4, 4, 4, 4, 4]
-    # the relabelled frames move and hold the movement's object (TAKES[4]), the others are as given
+    # in the stage's copy the relabelled frames move and hold the movement's object (TAKES[4])
     assert att[3:8] == [[1, 2, -1, 1]] * 5 and att[:3] == [[0, -1, -1, 0]] * 3 and att[8:] == attrs[8:, :, 0].tolist()
     got, att = refined(PAIRS, 2)
     assert got == [3] * 6 + [4] * 5 and att[6:8] == [[1, 2, -1, 1]] * 2 and att[5] == [0, -1, -1, 0]
     # no pair: nothing moves
     assert refined({0: {1}}, 10) == (codes[:, 0].tolist(), attrs[:, :, 0].tolist())
+
+
+def test_a_movement_the_trees_saw_early_starts_where_the_hand_sets_off():
+    # the trees' longer window sees a brisk movement coming before it begins (frame 3); over the
+    # short window the hand is still at rest until frame 6: frames 3..5 stay the still activity
+    codes = np.array([[3]] * 3 + [[4]] * 8)
+    speed = np.array([[0.001], [0.002], [0.001], [0.002], [0.003], [0.004], [0.03], [0.2], [0.5], [0.6], [0.6]])
+    attrs = np.zeros((11, 4, 1), np.int64)
+    attrs[:, 1], attrs[:, 2] = 2, -1
+    c, _ = refine_onsets(codes, speed, attrs, PAIRS, TAKES, 0.02, 10)
+    assert c[:, 0].tolist() == [3] * 6 + [4] * 5
+    # a hand that turns sets off too, though its linear speed is low
+    turning = np.zeros((11, 1))
+    turning[3:] = 0.8
+    c, _ = refine_onsets(codes, speed, attrs, PAIRS, TAKES, 0.02, 10, angular=turning, turn=0.3)
+    assert c[:, 0].tolist() == [3] * 3 + [4] * 8
+    # never more than max_back frames in a row: then the movement starts after all
+    c, _ = refine_onsets(codes, speed, attrs, PAIRS, TAKES, 0.02, 2)
+    assert c[:, 0].tolist() == [3] * 5 + [4] * 6
 
 
 def test_the_packaged_rules_pair_still_and_moving_activities():
@@ -205,17 +248,23 @@ def test_a_frame_given_to_a_reach_acts_on_the_reach_object():
     assert a[1, :, 0].tolist() == [1, -1, 4, 0]           # Move, Null, the reach's object 4, Open
 
 
-def test_a_movement_keeps_its_last_frames_while_its_speed_falls():
-    # PutSomethingSomewhere (1) comes to rest; the tree says Take (0) from frame 3, the speed falls to frame 5
+def test_a_movement_keeps_its_last_frames_while_the_hand_still_moves():
+    # PutSomethingSomewhere (1) comes to rest; the tree says Take (0) from frame 3, the hand moves over
+    # the floor to frame 6
     codes = np.array([[1], [1], [1], [0], [0], [0], [0], [0]])
     speed = np.array([[0.08], [0.05], [0.03], [0.015], [0.009], [0.006], [0.007], [0.004]])
     attrs = np.zeros((8, 4, 1), np.int64)
     attrs[:, 1], attrs[:, 2], attrs[:, 3] = 5, -1, 1      # holding object 5, acting on nothing, closed
     attrs[:3, 0] = 1                                      # moving while the tree says the movement
-    c, a = refine_onsets(codes, speed, attrs, {0: {1}}, {1: (1, 1, -1, 1)}, floor=0.005, max_back=3)
-    assert c[:, 0].tolist() == [1, 1, 1, 1, 1, 1, 0, 0]   # frame 6 is faster than 5: the rest has begun
-    assert a[:, 0, 0].tolist() == [1, 1, 1, 1, 1, 1, 0, 0]    # those frames move, as the movement's definition says
+    c, a = refine_onsets(codes, speed, attrs, {0: {1}}, {1: (1, 1, -1, 1)}, floor=0.005, max_back=4)
+    assert c[:, 0].tolist() == [1, 1, 1, 1, 1, 1, 1, 0]
+    assert a[:, 0, 0].tolist() == [1, 1, 1, 1, 1, 1, 1, 0]    # in the stage's copy those frames move
     assert (a[:, 1, 0] == 5).all()
+    # and the mirror: the trees' window still says moving after the hand stopped (frames 2, 3)
+    codes = np.array([[1]] * 4 + [[0]] * 4)
+    speed = np.array([[0.08], [0.03], [0.003], [0.002], [0.002], [0.001], [0.001], [0.001]])
+    c, _ = refine_onsets(codes, speed, attrs, {0: {1}}, {1: (1, 1, -1, 1)}, floor=0.005, max_back=4)
+    assert c[:, 0].tolist() == [1, 1, 0, 0, 0, 0, 0, 0]
 
 
 def test_frames_unknown_only_for_not_moving_yet_are_the_movements():
@@ -234,11 +283,10 @@ def test_frames_unknown_only_for_not_moving_yet_are_the_movements():
     attrs[6:9, 0] = 1                                     # Moving in the movement
     c, a = refine_onsets(codes, speed, attrs[:, :, None].astype(np.int64), onset_pairs(rules, classes),
                          onset_takes(rules, classes), 0.005, 10, 0.015)
-    # back from frame 6 over the unknown frames whose speed rises (not into the Take before
-    # them); forward from the movement while the speed falls and stays over settle_floor (to 10)
-    assert c[:, 0].tolist() == [take] * 2 + [put] * 9 + [-1, take, take]
-    assert (a[2:11, 0, 0] == 1).all() and (a[:, 1, 0] == 5).all()   # they move, holding 5
-    assert a[11, 0, 0] == 0                                # frame 11 is faster than 10: left as it was
+    # back from frame 6 over the unknown frames where the hand moves (not into the Take before
+    # them); forward from the movement while it still moves over settle_floor (to 11)
+    assert c[:, 0].tolist() == [take] * 2 + [put] * 10 + [take, take]
+    assert (a[2:12, 0, 0] == 1).all() and (a[:, 1, 0] == 5).all()   # in the stage's copy they move, holding 5
 
 
 def test_an_unknown_frame_that_holds_nothing_is_not_a_carrys():

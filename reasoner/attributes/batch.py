@@ -105,6 +105,13 @@ def batch_chunk(engine: AttributeEngine, tl: HandTimeline, c: Chunk, half_w: flo
     speed, angular, vel = np.empty((n, H)), np.empty((n, H)), np.empty((n, H, 3))
     speeds.window_speeds(tl.t, tl.T[0], tl.T[1], tl.P[0], tl.P[1], tl.Q[0], tl.Q[1], lo, k, hi,
                           half_w * 0.5, speed, angular, vel)
+    # the same speeds over the short onset window, which place a movement's edges
+    half_e = 0.5 * th.onset_window
+    lo_e = np.searchsorted(tl.t, t - half_e, "left")
+    hi_e = np.searchsorted(tl.t, t + half_e, "right") - 1
+    edge, edge_ang, edge_vel = np.empty((n, H)), np.empty((n, H)), np.empty((n, H, 3))
+    speeds.window_speeds(tl.t, tl.T[0], tl.T[1], tl.P[0], tl.P[1], tl.Q[0], tl.Q[1], lo_e, k, hi_e,
+                          half_e * 0.5, edge, edge_ang, edge_vel)
     A = np.empty((n, c.obj_quat.shape[1], 3, 3))     # object axes; still objects reuse them
     kernels.object_axes_rows(np.ascontiguousarray(c.obj_quat), A)
     O = len(engine.geo.half)
@@ -115,6 +122,8 @@ def batch_chunk(engine: AttributeEngine, tl: HandTimeline, c: Chunk, half_w: flo
     out.t[:] = t
     out.speed[:] = speed
     out.angular[:] = angular
+    out.edge_speed[:] = edge
+    out.edge_angular[:] = edge_ang
     out.closed[:] = c.grip.astype(bool)
     # ObjectInHand: given by the recording, or derived from the grip where a frame has no held
     given = np.array([h is not None for h in c.held], np.bool_)

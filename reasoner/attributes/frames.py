@@ -75,6 +75,8 @@ class FrameAttributes:
     held_given: bool = False
     collide_given: bool = False
     connect_given: bool = False
+    edge_speed: tuple = ()
+    edge_angular: tuple = ()
 
 
 def empty_attributes(n: int, H: int) -> Attributes:
@@ -85,7 +87,8 @@ def empty_attributes(n: int, H: int) -> Attributes:
         closed=np.zeros((n, H), bool), speed=np.zeros((n, H)), angular=np.zeros((n, H)),
         both_valid=np.zeros(n, bool), both_moving=np.zeros(n, bool), close=np.zeros(n, bool),
         collide=np.zeros(n, bool), connect=np.zeros(n, bool), distance=np.full(n, np.nan),
-        held_given=np.zeros(n, bool), collide_given=np.zeros(n, bool), connect_given=np.zeros(n, bool))
+        held_given=np.zeros(n, bool), collide_given=np.zeros(n, bool), connect_given=np.zeros(n, bool),
+        edge_speed=np.zeros((n, H)), edge_angular=np.zeros((n, H)))
 
 
 def stack_frames(frames: list[FrameAttributes]) -> Attributes:
@@ -100,4 +103,5 @@ def stack_frames(frames: list[FrameAttributes]) -> Attributes:
         out.both_valid[k], out.both_moving[k], out.close[k] = f.both_valid, f.both_moving, f.close
         out.collide[k], out.connect[k], out.distance[k] = f.collide, f.connect, f.distance
         out.held_given[k], out.collide_given[k], out.connect_given[k] = f.held_given, f.collide_given, f.connect_given
+        out.edge_speed[k], out.edge_angular[k] = f.edge_speed, f.edge_angular
     return out

@@ -19,7 +19,7 @@ from numba import njit
 
 from .kernels import hand_object
 
-__all__ = ["window_speeds", "prefix_push", "prefix_run", "ring_push", "stream_frame"]
+__all__ = ["window_speeds", "prefix_push", "prefix_run", "ring_push", "stream_window", "stream_frame"]
 
 
 @njit(cache=True, error_model="numpy")
@@ -123,13 +123,13 @@ def ring_push(i, t, hp, hq, R, RP, RQ, carry_t, S, has_last):
 
 
 @njit(cache=True, error_model="numpy")
-def stream_frame(R, RP, RQ, n, lo, hi, m, half_w, hand_pos, obj_pos, axes, half, SA, vel, DA, idx):
-    """One frame of the streaming form: find its window, then speeds and hand-object geometry.
+def stream_window(R, RP, RQ, n, lo, hi, m, half_w, SA, vel, idx):
+    """One frame's speeds over a window of ``half_w`` either side, in the streaming form's ring.
 
-    The ring as in ``ring_push``; ``lo``/``hi`` are the previous window's
-    bounds (they only move forward); returns the new ones. Speed and angular
-    speed go to SA (2, 1, H), distance, approach and heading to DA (3, 1, H, O); idx (3,)
-    is scratch. Calls the same kernels as the batch form.
+    ``lo``/``hi`` are the previous frame's window bounds (they only move
+    forward); returns the new ones. Speed and angular speed go to SA (2, 1, H),
+    the velocity to vel (1, H, 3); idx (3,) is scratch. The batch form's
+    ``window_speeds`` does the arithmetic.
     """
     times = R[0]
     t = times[m]
@@ -142,5 +142,18 @@ def stream_frame(R, RP, RQ, n, lo, hi, m, half_w, hand_pos, obj_pos, axes, half,
     idx[0], idx[1], idx[2] = lo, m, hi
     window_speeds(times, R[1], R[2], RP[0], RP[1], RQ[0], RQ[1], idx[0:1], idx[1:2], idx[2:3],
                   half_w * 0.5, SA[0], SA[1], vel)
+    return lo, hi
+
+
+@njit(cache=True, error_model="numpy")
+def stream_frame(R, RP, RQ, n, lo, hi, m, half_w, hand_pos, obj_pos, axes, half, SA, vel, DA, idx):
+    """One frame of the streaming form: find its window, then speeds and hand-object geometry.
+
+    The ring as in ``ring_push``; ``lo``/``hi`` are the previous window's
+    bounds (they only move forward); returns the new ones. Speed and angular
+    speed go to SA (2, 1, H), distance, approach and heading to DA (3, 1, H, O); idx (3,)
+    is scratch. Calls the same kernels as the batch form.
+    """
+    lo, hi = stream_window(R, RP, RQ, n, lo, hi, m, half_w, SA, vel, idx)
     hand_object(hand_pos, vel, obj_pos, axes, half, DA[0], DA[1], DA[2])
     return lo, hi

@@ -39,11 +39,14 @@ class StreamingAttributes:
         _warm_up()                     # no compilation pause on the first live frame
         self.engine = AttributeEngine(header, thresholds)
         self.half_w = self.engine.th.speed_window / 2.0
+        self.half_e = self.engine.th.onset_window / 2.0     # the short window of a movement's edges
         H, O = len(header.hands), len(header.objects)
         self._alloc_ring(self._CAP, H)
         self._n = 0                     # frames held in the ring arrays
         self._lo = 0                    # ring index of the current window's first frame
         self._hi = 0
+        self._lo_e = 0                  # ... and of the short window's
+        self._hi_e = 0
         self._carry_t = np.zeros(1)
         # per hand: carried position sums (0:3), quaternion sums (3:7), last raw quaternion (7:11), sign (11)
         self._carry = np.zeros((H, 12))
@@ -55,6 +58,8 @@ class StreamingAttributes:
         self._axes = None
         self._SA, self._vel = np.empty((2, 1, H)), np.empty((1, H, 3))      # speed, angular speed
         self._SA0 = self._SA[:, 0]          # the frame's speed and angular speed, (2, H): a view made once
+        self._SE, self._vel_e = np.empty((2, 1, H)), np.empty((1, H, 3))    # the same over the short window
+        self._SE0 = self._SE[:, 0]
         self._DA = np.empty((3, 1, H, O))                                    # distance, approach, heading
         self._idx = np.empty(3, np.int64)
         # per-frame state, updated in place by kernels.frame_state
@@ -100,6 +105,8 @@ class StreamingAttributes:
         self._n -= keep
         self._lo -= keep
         self._hi -= keep
+        self._lo_e -= keep
+        self._hi_e -= keep
         self.pending = deque((f, i - keep) for f, i in self.pending)
 
     def push(self, frame: FrameInput) -> list[FrameAttributes]:
@@ -139,6 +146,10 @@ class StreamingAttributes:
             self._R, self._RP, self._RQ, self._n, self._lo, self._hi, m, self.half_w,
             f.hand_pos[None], f.obj_pos[None], A, e.geo.half, self._SA, self._vel, self._DA, self._idx)
         speed, angular = self._SA0.tolist()
+        self._lo_e, self._hi_e = speeds.stream_window(
+            self._R, self._RP, self._RQ, self._n, self._lo_e, self._hi_e, m, self.half_e, self._SE, self._vel_e,
+            self._idx)
+        edge_speed, edge_angular = self._SE0.tolist()
         # Grips and given holds change at a grasp or a release only: most frames copy
         # neither into the kernels' arrays, and keep the frame before's HandState tuple.
         given = f.held is not None
@@ -155,7 +166,8 @@ class StreamingAttributes:
         held, acted = self._HA.tolist()
         moving = tuple(self._moving.tolist())
         fa = FrameAttributes(f.line, t, moving, tuple(held), tuple(acted), self._closed,
-                             tuple(speed), tuple(angular), False, any(moving), held_given=given)
+                             tuple(speed), tuple(angular), False, any(moving), held_given=given,
+                             edge_speed=tuple(edge_speed), edge_angular=tuple(edge_angular))
         pk = e.pairs.key(held)
         if pk is not None:
             self._pair(fa, pk, f, A)
@@ -179,7 +191,7 @@ def _warm_up():
     """
     from .kernels import (assemblies_touch_run, frame_state, nearest_connectable, object_axes, pair_distance,
                           pair_geometry)
-    from .speeds import ring_push, stream_frame
+    from .speeds import ring_push, stream_frame, stream_window
     global _WARM
     if _WARM:
         return
@@ -206,4 +218,5 @@ def _warm_up():
                          np.empty(1, np.bool_))
     stream_frame(R, RP, RQ, 1, 0, 0, 0, 0.1, z3, np.zeros((1, O, 3)), axes, np.zeros((O, 3)),
                  np.empty((2, 1, H)), np.empty((1, H, 3)), np.empty((3, 1, H, O)), np.empty(3, np.int64))
+    stream_window(R, RP, RQ, 1, 0, 0, 0, 0.1, np.empty((2, 1, H)), np.empty((1, H, 3)), np.empty(3, np.int64))
     _WARM = True
