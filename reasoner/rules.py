@@ -77,6 +77,11 @@ def _value_str(v) -> str:
     return str(v)
 
 
+_SECTIONS = {"version", "thresholds", "attributes", "activities", "plans", "primitives", "learnt", "report_order"}
+_ACTIVITY_KEYS = ("name", "scope", "when", "aliases", "description", "role", "colour", "min_duration",
+                  "settle_floor")
+
+
 def parse_rules(docs: list[tuple[str, object]]) -> Rules:
     """Validate and merge rules documents ``(source name, parsed YAML)``.
 
@@ -92,53 +97,11 @@ def parse_rules(docs: list[tuple[str, object]]) -> Rules:
     for src, doc in docs:
         if doc is None:
             continue
-        if not isinstance(doc, dict):
-            raise RulesError(f"{src}: a rules file must be a mapping with keys like "
-                             "'thresholds', 'attributes', 'activities'")
-        known = {"version", "thresholds", "attributes", "activities", "plans", "primitives", "learnt",
-                 "report_order"}
-        for key in doc:
-            if key not in known:
-                raise RulesError(f"{src}: unknown section {key!r} (expected one of "
-                                 f"{', '.join(sorted(known))})")
-        if doc.get("version", 1) != 1:
-            raise RulesError(f"{src}: version {doc.get('version')!r} is not supported (expected 1)")
-        for section, kind in (("thresholds", dict), ("attributes", list), ("activities", list)):
-            if doc.get(section) is not None and not isinstance(doc[section], kind):
-                raise RulesError(f"{src}: {section}: must be a "
-                                 f"{'mapping' if kind is dict else 'list'}")
-        for k, v in (doc.get("thresholds") or {}).items():
-            if k not in REQUIRED_THRESHOLDS:
-                raise RulesError(f"{src}: thresholds.{k}: unknown threshold (known: "
-                                 f"{', '.join(REQUIRED_THRESHOLDS)})")
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or v != v or v < 0:
-                raise RulesError(f"{src}: thresholds.{k}: must be a non-negative number, got {v!r}")
-            thresholds[str(k)] = float(v)
-        for i, a in enumerate(doc.get("attributes") or []):
-            where = f"{src}: attributes[{i}]"
-            if not isinstance(a, dict) or not isinstance(a.get("name"), str):
-                raise RulesError(f"{where}: an attribute needs a name")
-            where = f"{src}: attribute {a['name']!r}"
-            values = a.get("values")
-            if not isinstance(values, list) or len(values) < 2:
-                raise RulesError(f"{where}: values must be a list of at least two")
-            scope = a.get("scope", ["hand"])
-            scope = [scope] if isinstance(scope, str) else scope
-            for s in scope:
-                if s not in SCOPES:
-                    raise RulesError(f"{where}: unknown scope {s!r} (expected hand or both)")
-            vals = tuple(_value_str(v) for v in values)
-            if len(set(vals)) != len(vals):
-                raise RulesError(f"{where}: repeated value")
-            attributes[a["name"]] = AttributeDef(a["name"], tuple(scope), vals,
-                                                 str(a.get("computed", "")).strip(), src)
-        for i, act in enumerate(doc.get("activities") or []):
-            raw_acts.append((src, i, act))
-        order = doc.get("report_order")
-        if order is not None:
-            if not isinstance(order, list) or not all(isinstance(n, str) and n for n in order):
-                raise RulesError(f"{src}: report_order: must be a list of activity names")
-            report_order.extend((src, n) for n in order)
+        _check_document(src, doc)
+        _parse_thresholds(src, doc.get("thresholds"), thresholds)
+        _parse_attributes(src, doc.get("attributes"), attributes)
+        raw_acts += [(src, i, act) for i, act in enumerate(doc.get("activities") or [])]
+        report_order += _report_names(src, doc.get("report_order"))
         _parse_primitives(src, doc.get("primitives"), primitives)
         if doc.get("plans") is not None:
             if not isinstance(doc["plans"], list):
@@ -146,98 +109,192 @@ def parse_rules(docs: list[tuple[str, object]]) -> Rules:
             raw_plans.extend((src, i, plan) for i, plan in enumerate(doc["plans"]))
         if doc.get("learnt") is not None:
             extra.setdefault("learnt", []).append((src, doc["learnt"]))
+    _check_thresholds(thresholds, docs[0][0] if docs else "rules")
+    _check_features(attributes)
+    names = _Names()
+    activities = [names.add(_parse_activity(src, i, act, attributes)) for src, i, act in raw_acts]
+    _check_overlaps(activities, attributes)
+    order = _order(report_order, names.all, activities)
+    plans = _parse_plans(raw_plans, primitives, names.all)
+    return Rules(Thresholds(**thresholds), tuple(attributes.values()), tuple(activities),
+                 tuple(s for s, _ in docs), extra, order, primitives, plans)
+
+
+def _check_document(src: str, doc) -> None:
+    """A rules file is a mapping of known sections, of version 1, each of the right kind."""
+    if not isinstance(doc, dict):
+        raise RulesError(f"{src}: a rules file must be a mapping with keys like "
+                         "'thresholds', 'attributes', 'activities'")
+    for key in doc:
+        if key not in _SECTIONS:
+            raise RulesError(f"{src}: unknown section {key!r} (expected one of {', '.join(sorted(_SECTIONS))})")
+    if doc.get("version", 1) != 1:
+        raise RulesError(f"{src}: version {doc.get('version')!r} is not supported (expected 1)")
+    for section, kind in (("thresholds", dict), ("attributes", list), ("activities", list)):
+        if doc.get(section) is not None and not isinstance(doc[section], kind):
+            raise RulesError(f"{src}: {section}: must be a {'mapping' if kind is dict else 'list'}")
+
+
+def _parse_thresholds(src: str, section, out: dict) -> None:
+    """A file's thresholds into ``out`` (a later file overrides an earlier one's)."""
+    for k, v in (section or {}).items():
+        if k not in REQUIRED_THRESHOLDS:
+            raise RulesError(f"{src}: thresholds.{k}: unknown threshold (known: {', '.join(REQUIRED_THRESHOLDS)})")
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or v != v or v < 0:
+            raise RulesError(f"{src}: thresholds.{k}: must be a non-negative number, got {v!r}")
+        out[str(k)] = float(v)
+
+
+def _check_thresholds(thresholds: dict, src: str) -> None:
+    """Every threshold is given, and the pairs that must be ordered are."""
     missing = [t for t in REQUIRED_THRESHOLDS if t not in thresholds]
     if missing:
-        src = docs[0][0] if docs else "rules"
         raise RulesError(f"{src}: thresholds: missing {', '.join(missing)}")
+    if thresholds["onset_window"] > thresholds["speed_window"]:
+        raise RulesError(f"rules: thresholds.onset_window ({thresholds['onset_window']:g} s) must not be longer "
+                         f"than speed_window ({thresholds['speed_window']:g} s): a movement's edges are placed "
+                         f"within the frames the speeds are measured over")
     for on, off in (("speed_on", "speed_off"), ("angular_on", "angular_off")):
         if thresholds[on] < thresholds[off]:
             raise RulesError(f"rules: thresholds.{on} ({thresholds[on]:g}) must not be below "
                              f"{off} ({thresholds[off]:g}): Moving switches on above one, off below the other")
+
+
+def _parse_attributes(src: str, section, out: dict) -> None:
+    """A file's attributes into ``out`` by name."""
+    for i, a in enumerate(section or []):
+        where = f"{src}: attributes[{i}]"
+        if not isinstance(a, dict) or not isinstance(a.get("name"), str):
+            raise RulesError(f"{where}: an attribute needs a name")
+        where = f"{src}: attribute {a['name']!r}"
+        values = a.get("values")
+        if not isinstance(values, list) or len(values) < 2:
+            raise RulesError(f"{where}: values must be a list of at least two")
+        scope = a.get("scope", ["hand"])
+        scope = [scope] if isinstance(scope, str) else scope
+        for s in scope:
+            if s not in SCOPES:
+                raise RulesError(f"{where}: unknown scope {s!r} (expected hand or both)")
+        vals = tuple(_value_str(v) for v in values)
+        if len(set(vals)) != len(vals):
+            raise RulesError(f"{where}: repeated value")
+        out[a["name"]] = AttributeDef(a["name"], tuple(scope), vals, str(a.get("computed", "")).strip(), src)
+
+
+def _check_features(attributes: dict) -> None:
+    """The attributes the trees see (:data:`FEATURES`) are defined, each in its scope."""
     for scope, names in FEATURES.items():
         for n in names:
             if n not in attributes:
                 raise RulesError(f"rules: attribute {n!r} is not defined (needed for {scope} activities)")
             if scope not in attributes[n].scope:
                 raise RulesError(f"{attributes[n].source}: attribute {n!r}: scope must include {scope!r}")
-    activities: list[ActivityDef] = []
-    seen_names: dict[tuple[str, str], str] = {}
-    seen_patterns: dict[tuple[str, tuple], str] = {}
-    all_names: dict[str, str] = {}
-    for src, i, act in raw_acts:
-        where = f"{src}: activities[{i}]"
-        if not isinstance(act, dict) or not isinstance(act.get("name"), str) or not act["name"]:
-            raise RulesError(f"{where}: an activity needs a name")
-        name = act["name"]
-        where = f"{src}: activity {name!r}"
-        for key in act:
-            if key not in ("name", "scope", "when", "aliases", "description", "role", "colour", "min_duration",
-                           "settle_floor"):
-                raise RulesError(f"{where}: unknown key {key!r}")
-        role = act.get("role", "action")
-        if role not in ROLES:
-            raise RulesError(f"{where}: role must be one of {', '.join(ROLES)}, got {role!r}")
-        colour = act.get("colour", "")
-        if not isinstance(colour, str) or (colour and not re.fullmatch(r"#[0-9a-fA-F]{6}", colour)):
-            raise RulesError(f"{where}: colour must be written #rrggbb, got {colour!r}")
-        min_duration = act.get("min_duration", 0.0)
-        if (isinstance(min_duration, bool) or not isinstance(min_duration, (int, float))
-                or not 0 <= min_duration < float("inf")):
-            raise RulesError(f"{where}: min_duration must be a non-negative number of seconds, "
-                             f"got {min_duration!r}")
-        settle = act.get("settle_floor")
-        if settle is not None and (isinstance(settle, bool) or not isinstance(settle, (int, float))
-                                   or not 0 <= settle < float("inf")):
-            raise RulesError(f"{where}: settle_floor must be a non-negative speed in m/s, got {settle!r}")
-        scope = act.get("scope", "hand")
-        if scope not in SCOPES:
-            raise RulesError(f"{where}: unknown scope {scope!r} (expected hand or both)")
-        if settle is not None and scope != "hand":
-            raise RulesError(f"{where}: settle_floor is for hand movements (scope hand)")
-        when = act.get("when")
-        if not isinstance(when, dict) or not when:
-            raise RulesError(f"{where}: 'when' must map attributes to values")
-        pairs = []
-        for attr, val in when.items():
-            if attr not in FEATURES[scope]:
-                if attr in attributes:
-                    raise RulesError(f"{where}: attribute {attr!r} is not one of the {scope} "
-                                     f"attributes ({', '.join(FEATURES[scope])})")
-                raise RulesError(f"{where}: unknown attribute {attr!r}")
-            v = _value_str(val)
-            if v not in attributes[attr].values:
-                raise RulesError(f"{where}: {attr} has no value {v!r} "
-                                 f"(expected one of {', '.join(attributes[attr].values)})")
-            pairs.append((attr, v))
-        pairs.sort(key=lambda p: FEATURES[scope].index(p[0]))
-        key = (scope, name)
-        if key in seen_names:
-            raise RulesError(f"{where}: defined twice in scope {scope!r} (also in {seen_names[key]})")
-        seen_names[key] = src
-        pkey = (scope, tuple(pairs))
-        if pkey in seen_patterns:
-            raise RulesError(f"{where}: same pattern as activity {seen_patterns[pkey]!r}")
-        seen_patterns[pkey] = name
-        aliases = act.get("aliases") or []
-        if isinstance(aliases, str):
-            aliases = [aliases]
-        if not isinstance(aliases, list):
-            raise RulesError(f"{where}: aliases must be a list of names")
-        for al in aliases:
-            if not isinstance(al, str) or not al:
-                raise RulesError(f"{where}: aliases must be names")
-            owner = all_names.get(al)
-            if owner is not None and owner != name:
+
+
+def _report_names(src: str, order) -> list[tuple[str, str]]:
+    """A file's ``report_order``: ``(file, activity name)`` pairs."""
+    if order is None:
+        return []
+    if not isinstance(order, list) or not all(isinstance(n, str) and n for n in order):
+        raise RulesError(f"{src}: report_order: must be a list of activity names")
+    return [(src, n) for n in order]
+
+
+def _number(where: str, key: str, value, what: str) -> float:
+    """A non-negative finite number of the activity entry, or a one-line refusal."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value < float("inf"):
+        raise RulesError(f"{where}: {key} must be a non-negative {what}, got {value!r}")
+    return float(value)
+
+
+def _parse_activity(src: str, i: int, act, attributes: dict) -> ActivityDef:
+    """One activity entry, checked against the attributes (names and patterns are checked by :class:`_Names`)."""
+    where = f"{src}: activities[{i}]"
+    if not isinstance(act, dict) or not isinstance(act.get("name"), str) or not act["name"]:
+        raise RulesError(f"{where}: an activity needs a name")
+    name = act["name"]
+    where = f"{src}: activity {name!r}"
+    for key in act:
+        if key not in _ACTIVITY_KEYS:
+            raise RulesError(f"{where}: unknown key {key!r}")
+    role = act.get("role", "action")
+    if role not in ROLES:
+        raise RulesError(f"{where}: role must be one of {', '.join(ROLES)}, got {role!r}")
+    colour = act.get("colour", "")
+    if not isinstance(colour, str) or (colour and not re.fullmatch(r"#[0-9a-fA-F]{6}", colour)):
+        raise RulesError(f"{where}: colour must be written #rrggbb, got {colour!r}")
+    min_duration = _number(where, "min_duration", act.get("min_duration", 0.0), "number of seconds")
+    settle = act.get("settle_floor")
+    if settle is not None:
+        settle = _number(where, "settle_floor", settle, "speed in m/s")
+    scope = act.get("scope", "hand")
+    if scope not in SCOPES:
+        raise RulesError(f"{where}: unknown scope {scope!r} (expected hand or both)")
+    if settle is not None and scope != "hand":
+        raise RulesError(f"{where}: settle_floor is for hand movements (scope hand)")
+    aliases = act.get("aliases") or []
+    if isinstance(aliases, str):
+        aliases = [aliases]
+    if not isinstance(aliases, list):
+        raise RulesError(f"{where}: aliases must be a list of names")
+    if not all(isinstance(al, str) and al for al in aliases):
+        raise RulesError(f"{where}: aliases must be names")
+    return ActivityDef(name, scope, _pattern(where, scope, act.get("when"), attributes), tuple(aliases),
+                       str(act.get("description", "")).strip(), src, role, colour, min_duration, settle)
+
+
+def _pattern(where: str, scope: str, when, attributes: dict) -> tuple[tuple[str, str], ...]:
+    """An activity's ``when``: ``(attribute, value)`` pairs in feature order, each value the attribute's."""
+    if not isinstance(when, dict) or not when:
+        raise RulesError(f"{where}: 'when' must map attributes to values")
+    pairs = []
+    for attr, val in when.items():
+        if attr not in FEATURES[scope]:
+            if attr in attributes:
+                raise RulesError(f"{where}: attribute {attr!r} is not one of the {scope} "
+                                 f"attributes ({', '.join(FEATURES[scope])})")
+            raise RulesError(f"{where}: unknown attribute {attr!r}")
+        v = _value_str(val)
+        if v not in attributes[attr].values:
+            raise RulesError(f"{where}: {attr} has no value {v!r} "
+                             f"(expected one of {', '.join(attributes[attr].values)})")
+        pairs.append((attr, v))
+    pairs.sort(key=lambda p: FEATURES[scope].index(p[0]))
+    return tuple(pairs)
+
+
+class _Names:
+    """Each activity once per scope, each pattern once, and every name and alias naming one activity."""
+
+    def __init__(self):
+        self.scoped: dict[tuple[str, str], str] = {}      # (scope, name) -> file
+        self.patterns: dict[tuple[str, tuple], str] = {}  # (scope, pattern) -> name
+        self.all: dict[str, str] = {}                     # name or alias -> name
+
+    def add(self, act: ActivityDef) -> ActivityDef:
+        where = f"{act.source}: activity {act.name!r}"
+        key = (act.scope, act.name)
+        if key in self.scoped:
+            raise RulesError(f"{where}: defined twice in scope {act.scope!r} (also in {self.scoped[key]})")
+        self.scoped[key] = act.source
+        pkey = (act.scope, act.when)
+        if pkey in self.patterns:
+            raise RulesError(f"{where}: same pattern as activity {self.patterns[pkey]!r}")
+        self.patterns[pkey] = act.name
+        for al in act.aliases:
+            owner = self.all.get(al)
+            if owner is not None and owner != act.name:
                 raise RulesError(f"{where}: alias {al!r} is already the name of {owner!r}")
-            all_names[al] = name
-        if all_names.get(name, name) != name:
-            raise RulesError(f"{where}: name is already an alias of {all_names[name]!r}")
-        all_names[name] = name
-        activities.append(ActivityDef(name, scope, tuple(pairs), tuple(aliases),
-                                      str(act.get("description", "")).strip(), src, role, colour,
-                                      float(min_duration), None if settle is None else float(settle)))
-    # Overlapping patterns (one a specialisation of another) would make the
-    # rule samples contradict each other: refuse them too.
+            self.all[al] = act.name
+        if self.all.get(act.name, act.name) != act.name:
+            raise RulesError(f"{where}: name is already an alias of {self.all[act.name]!r}")
+        self.all[act.name] = act.name
+        return act
+
+
+def _check_overlaps(activities: list[ActivityDef], attributes: dict) -> None:
+    """Overlapping patterns (one a specialisation of another) would make the rule samples contradict
+    each other: refuse them."""
     for scope in SCOPES:
         acts = [a for a in activities if a.scope == scope]
         feats = [attributes[n] for n in FEATURES[scope]]
@@ -247,16 +304,18 @@ def parse_rules(docs: list[tuple[str, object]]) -> Rules:
             if len(hits) > 1:
                 raise RulesError(f"{hits[1].source}: activity {hits[1].name!r}: pattern overlaps "
                                  f"{hits[0].name!r} at {_fmt(point)}")
+
+
+def _order(report_order, names: dict, activities) -> tuple[str, ...]:
+    """The order of reports: the rules' ``report_order``, then every other activity as defined."""
     order: dict[str, None] = {}
     for src, n in report_order:
-        if n not in all_names:
+        if n not in names:
             raise RulesError(f"{src}: report_order: {n!r} is not an activity")
-        order.setdefault(all_names[n], None)
+        order.setdefault(names[n], None)
     for a in activities:
         order.setdefault(a.name, None)
-    plans = _parse_plans(raw_plans, primitives, all_names)
-    return Rules(Thresholds(**thresholds), tuple(attributes.values()), tuple(activities),
-                 tuple(s for s, _ in docs), extra, tuple(order), primitives, plans)
+    return tuple(order)
 
 
 def _parse_primitives(src: str, section, out: dict) -> None:
