@@ -122,7 +122,7 @@ def _observed() -> dict:
     from rdflib import Graph
     from rdflib.namespace import OWL, RDFS
     from .namespace import DUL
-    from .ontology_gen import CORE_TTL, ontology_dir
+    from .ontology_files import CORE_TTL, ontology_dir
     g = Graph().parse(str(ontology_dir() / CORE_TTL), format="turtle")
     out = {}
     for cls, r in g.subject_objects(RDFS.subClassOf):

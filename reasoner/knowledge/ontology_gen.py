@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from importlib import resources
 from pathlib import Path
 
 from rdflib import BNode, Graph, Literal, URIRef
@@ -33,6 +32,7 @@ from rdflib.compare import to_canonical_graph
 from rdflib.namespace import OWL, RDF, RDFS, Namespace
 
 from .namespace import ACTIVITIES_IRI, BASE, ONTOLOGY_IRI, SWRL_VAR, VERSION_IRI, VR
+from .ontology_files import ACTIVITIES_OWL, CORE_OWL, CORE_TTL, ontology_dir
 from .rdfxml import serialize_xml
 from .naming import (attribute_property, class_iri, class_name, scope_class, value_iri,
                      value_name)
@@ -44,16 +44,6 @@ __all__ = ["serialize_xml", "class_name", "class_iri", "attribute_property", "va
 
 SWRL = Namespace("http://www.w3.org/2003/11/swrl#")
 _NS = Namespace(BASE)
-
-CORE_TTL = "vrdemo.ttl"
-CORE_OWL = "vrdemo.owl"
-ACTIVITIES_OWL = "activities.owl"
-
-
-def ontology_dir() -> Path:
-    """The packaged ``ontology/`` folder (``vrdemo.ontology``)."""
-    return Path(str(resources.files("vrdemo.ontology")))
-
 
 def _check_values(rules: Rules) -> None:
     core = set(VR._extras)

@@ -23,8 +23,8 @@ import owlready2
 from owlready2 import Imp, World
 
 from .namespace import ACTIVITIES_IRI, BASE, ONTOLOGY_IRI, TREE_RULES_IRI
-from .ontology_gen import (ACTIVITIES_OWL, CORE_OWL, attribute_property, ontology_dir,
-                           scope_class, value_name)
+from .naming import attribute_property, scope_class, value_name
+from .ontology_files import ACTIVITIES_OWL, CORE_OWL, ontology_dir
 from ..errors import VrdemoError
 
 __all__ = ["ReasonerUnavailable", "ReasonerError", "InconsistentOntology", "java_executable", "new_world",
