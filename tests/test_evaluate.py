@@ -471,3 +471,20 @@ def test_an_activity_on_hand_and_two_hand_channels_is_also_scored_on_each():
          "f1": pytest.approx(10 / 11), "support": 5},
         {"activity": "Idle", "channel": "both", "precision": pytest.approx(1 / 3), "recall": 1.0,
          "f1": pytest.approx(0.5), "support": 1}]
+
+
+def test_a_tolerance_leaves_the_frames_near_a_change_of_the_truth_unscored():
+    truth = {"left": ["Idle"] * 5 + ["Reach"] * 5 + ["Take"] * 5}
+    pred = {"left": ["Idle"] * 6 + ["Reach"] * 3 + ["Take"] * 6}      # one frame late, then one early
+    strict = evaluate_channels(truth, pred)
+    assert strict.confusion.total == 15 and strict.near_boundary == {}
+    loose = evaluate_channels(truth, pred, tolerance=1)
+    # frames 4, 5 and 9, 10 are within one frame of a change: not scored; the rest are right
+    assert loose.confusion.total == 11 and loose.near_boundary == {"left": 4}
+    assert loose.confusion.accuracy == 100.0 and strict.confusion.accuracy < 100.0
+    assert "Not scored: 4 frames within 1" in loose.to_text()
+    assert loose.to_dict()["tolerance"] == 1
+    # recordings laid end to end: a change across the cut is no change of the truth
+    two = evaluate_channels({"left": ["Idle"] * 4 + ["Reach"] * 4}, {"left": ["Idle"] * 4 + ["Reach"] * 4},
+                            starts=[4], tolerance=1)
+    assert two.near_boundary == {"left": 0}

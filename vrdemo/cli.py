@@ -135,7 +135,7 @@ def cmd_evaluate(args) -> int:
         check_output(str(Path(args.png).with_suffix(".png")), [".png"], "--png")
     model = _model(args, extend=True)
     ev = evaluate_recordings(expand_recordings(args.recordings), lambda p: _reason_one(args, model, p),
-                             model.rules, on_result=lambda res: _report(args, res))
+                             model.rules, on_result=lambda res: _report(args, res), tolerance=args.tolerance)
     print(json.dumps(ev.report.to_dict(), indent=1) if args.json else ev.report.to_text())
     if args.png:
         from vrdemo.reasoner.plots import plot_evaluation
@@ -358,7 +358,11 @@ def build_parser() -> argparse.ArgumentParser:
                             help="recordings or folders of them")),
         ("--json", dict(action="store_true", help="print the report as JSON")),
         ("--png", dict(metavar="PREFIX", allowed="a file name prefix in an existing folder",
-                       help="write PREFIX_confusion.png and PREFIX_timeline.png"))])
+                       help="write PREFIX_confusion.png and PREFIX_timeline.png")),
+        ("--tolerance", dict(type=Integer(0, 90), default=0, metavar="FRAMES",
+                             help="leave the frames within FRAMES of a change of the truth's label out of "
+                                  "the frame scores (where a boundary depends on a threshold the recording "
+                                  "leaves to the reader; 0: score every frame)"))])
     add_command(sub, "train", cmd_train, "learn the activity model from labelled recordings or a table", [
         ("inputs", dict(nargs="+", allowed="recordings or folders of them, or one .csv/.arff table",
                         help="recordings with truth, or one CSV/ARFF table")),

@@ -104,7 +104,7 @@ def check_truth_labels(path, res, rules: Rules) -> None:
 
 
 def evaluate_recordings(paths: Iterable, reason_one: Callable, rules: Rules | None = None, *,
-                        on_result: Callable | None = None) -> Evaluation:
+                        on_result: Callable | None = None, tolerance: int = 0) -> Evaluation:
     """Reason over recordings and score them together against their truth.
 
     Parameters
@@ -121,6 +121,9 @@ def evaluate_recordings(paths: Iterable, reason_one: Callable, rules: Rules | No
     on_result : callable, optional
         Called with each result once it is known to carry truth (the CLI
         prints what was read).
+    tolerance : int, optional
+        As :func:`~.report.evaluate_channels` takes it: frames this near a
+        change of the truth are not scored.
 
     Returns
     -------
@@ -150,5 +153,6 @@ def evaluate_recordings(paths: Iterable, reason_one: Callable, rules: Rules | No
             yield res
 
     truth, pred, starts = merge_channels(results(), rules)
-    report = evaluate_channels(truth, pred, aliases=rules.aliases(), rules=rules, starts=starts)
+    report = evaluate_channels(truth, pred, aliases=rules.aliases(), rules=rules, starts=starts,
+                               tolerance=tolerance)
     return Evaluation(report, count, last)

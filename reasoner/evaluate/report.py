@@ -116,6 +116,11 @@ class Report:
         For each activity that occurs on more than one kind of channel (Idle:
         a hand's, and the two hands'), its scores on each kind on its own;
         the confusion pools them.
+    tolerance : int
+        Frames within this many of a change of the truth's label on a channel
+        are not scored in the confusion (0: every frame is).
+    near_boundary : dict
+        channel -> frames not scored for being that near a change of the truth.
     """
     confusion: Confusion
     frames: dict
@@ -126,6 +131,8 @@ class Report:
     order: tuple = TABLE_5
     boundaries: tuple = ()
     by_kind: tuple = ()
+    tolerance: int = 0
+    near_boundary: dict = field(default_factory=dict)
 
     def boundary_verdict(self) -> tuple[bool, list[str]]:
         """Issue 10's bar: ``(met, failing)``, every activity's median absolute
@@ -194,8 +201,11 @@ class Report:
         total_left = sum(self.left_out.values())
         out = [f"Frames: {c.total} scored, {total_left} left out "
                f"(no activity in truth and prediction), channels: "
-               + ", ".join(f"{ch} {n}" for ch, n in self.frames.items()),
-               "",
+               + ", ".join(f"{ch} {n}" for ch, n in self.frames.items())]
+        if self.tolerance:
+            out.append(f"Not scored: {sum(self.near_boundary.values())} frames within {self.tolerance} of a "
+                       f"change of the truth's label (--tolerance {self.tolerance})")
+        out += ["",
                "Confusion matrix (% per actual activity, rows actual, columns inferred)",
                c.to_text(percent=True),
                "",
@@ -275,6 +285,8 @@ class Report:
             "confusion": self.confusion.to_dict(),
             "frames": dict(self.frames),
             "left_out": dict(self.left_out),
+            "tolerance": self.tolerance,
+            "near_boundary": dict(self.near_boundary),
             "segments": {ch: s.to_dict() for ch, s in self.segments.items()},
             "overall": self.overall.to_dict(),
             "notes": list(self.notes),
@@ -332,7 +344,7 @@ def evaluate_channels(truth: Mapping[str, Sequence[str | None]],
                       labels: Sequence[str | None] | None = None,
                       rules: Rules | None = None,
                       starts: Sequence[int] = (),
-                      window: int = BOUNDARY_WINDOW) -> Report:
+                      window: int = BOUNDARY_WINDOW, tolerance: int = 0) -> Report:
     """Score predicted frame labels of several channels against the truth.
 
     Parameters
@@ -353,6 +365,14 @@ def evaluate_channels(truth: Mapping[str, Sequence[str | None]],
     window : int, optional
         How many frames from a true boundary a predicted one is looked for
         (:func:`~.boundaries.boundary_scores`).
+    tolerance : int, optional
+        Frames within this many of a change of a channel's true label (on
+        either side; per recording) are left out of the confusion and the
+        per-kind scores, and counted in :attr:`Report.near_boundary`: where a
+        boundary depends on a threshold the recording format leaves to the
+        reader (how fast is moving, how near is close), a few frames either
+        side of it are the reader's to decide. Segment and boundary scores
+        count every frame.
 
     Returns
     -------
@@ -382,8 +402,9 @@ def evaluate_channels(truth: Mapping[str, Sequence[str | None]],
     notes = []
     all_t: list = []
     all_p: list = []
-    frames, left_out, segs = {}, {}, {}
+    frames, left_out, segs, near = {}, {}, {}, {}
     parts = []                                   # (channel, truth, pred) of each recording
+    scored_parts = []                            # the same, less the frames near a change of the truth
     for ch in channels:
         t = truth.get(ch)
         p = pred.get(ch)
@@ -399,20 +420,42 @@ def evaluate_channels(truth: Mapping[str, Sequence[str | None]],
         t = [aliases.get(x, x) if x is not None else None for x in t]
         p = [aliases.get(x, x) if x is not None else None for x in p]
         frames[ch] = len(t)
-        keep = [i for i in range(len(t)) if t[i] is not None or p[i] is not None]
-        left_out[ch] = len(t) - len(keep)
+        cuts = _cuts(len(t), starts)
+        scored = _scored_frames(t, cuts, tolerance)
+        near[ch] = len(t) - len(scored)
+        keep = [i for i in scored if t[i] is not None or p[i] is not None]
+        left_out[ch] = len(scored) - len(keep)
         all_t += [t[i] for i in keep]
         all_p += [p[i] for i in keep]
         segs[ch] = _segment_scores(t, p, starts)
-        cuts = _cuts(len(t), starts)
         parts += [(ch, t[a:b], p[a:b]) for a, b in zip(cuts[:-1], cuts[1:])]
+        scored_parts.append((ch, [t[i] for i in scored], [p[i] for i in scored]))
 
     overall = _summed(list(segs.values()), no_edit=None)
     order = (packaged_rules() if rules is None else rules).report_order
     conf = confusion(all_t, all_p, labels, rules=rules)
     return Report(conf, frames, left_out, segs, overall, notes,
                   boundaries=tuple(boundary_scores(parts, order, window)),
-                  by_kind=_kind_scores(parts, [x for x in conf.labels if x is not None], rules))
+                  by_kind=_kind_scores(scored_parts, [x for x in conf.labels if x is not None], rules),
+                  tolerance=tolerance, near_boundary=near if tolerance else {})
+
+
+def _scored_frames(t: Sequence, cuts: Sequence[int], tolerance: int) -> list[int]:
+    """The frames of a channel's truth ``t`` farther than ``tolerance`` frames from a change of its
+    label within one recording (``cuts``: where each begins); every frame when ``tolerance`` is 0.
+
+    >>> _scored_frames(["a", "a", "a", "b", "b", "b"], [0, 6], 1)
+    [0, 1, 4, 5]
+    """
+    n = len(t)
+    if tolerance <= 0:
+        return list(range(n))
+    near = np.zeros(n, bool)
+    for a, b in zip(cuts[:-1], cuts[1:]):
+        for i in range(a + 1, b):
+            if t[i] != t[i - 1]:
+                near[max(a, i - tolerance):min(b, i + tolerance)] = True
+    return np.flatnonzero(~near).tolist()
 
 
 def _kind_scores(parts, labels, rules) -> tuple:
