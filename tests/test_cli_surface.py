@@ -48,7 +48,7 @@ def test_a_query_file_given_as_the_query_is_read(tmp_path, capsys):
     assert main(["query", str(graph), str(q), "--format", "csv"]) == 0
     assert capsys.readouterr().out.split() == ["a", "Take"]
     assert main(["query", str(graph), str(tmp_path / "none.rq")]) == 2
-    assert "none.rq: cannot read" in capsys.readouterr().err
+    assert "none.rq: no such file" in capsys.readouterr().err
 
 
 def test_every_error_class_of_the_project_is_a_vrdemo_error():

@@ -90,7 +90,7 @@ def test_bad_model_files(tmp_path):
     del no_params["trees"]["hand"]["params"]
     cases = {                                      # file content -> the message after "x.json: "
         "{not json": f"line 1, column 2: not JSON; {_HINT}",
-        "": f"empty file, not a model; {_HINT}",
+        "": f"empty file, not a model file; {_HINT}",
         "[1, 2]": f"not a vrdemo activity model (the file is not a JSON object); {_HINT}",
         json.dumps({"format": "something else"}):
             f'not a vrdemo activity model (its \'format\' is "something else", not "vrdemo-activity-model"); {_HINT}',
@@ -130,7 +130,7 @@ def test_bad_model_files(tmp_path):
     p.write_bytes(b"\x80\x81{}")
     with pytest.raises(ModelError) as ei:
         load_model(p, RULES)
-    assert str(ei.value) == f"{p}: not JSON (not UTF-8 text); {_HINT}"
+    assert str(ei.value) == f"{p}: not UTF-8 text, so not a model file; {_HINT}"
     p.write_text(json.dumps(good))
     assert load_model(p, RULES).tables == train_model(RULES).tables
 

@@ -350,14 +350,8 @@ def expand_recordings(paths) -> list[str]:
 
 def read_text(path: str) -> str:
     """A text file's contents, or one line saying why it cannot be read."""
-    try:
-        return Path(path).read_text(encoding="utf-8")
-    except IsADirectoryError:
-        raise UsageError(f"{path}: is a folder; give a file") from None
-    except UnicodeDecodeError:
-        raise UsageError(f"{path}: not a text file (UTF-8)") from None
-    except OSError as e:
-        raise UsageError(f"{path}: cannot read ({e.strerror})") from None
+    from vrdemo.reasoner.text_files import read_text_file
+    return read_text_file(path, UsageError)
 
 
 # --------------------------------------------------------------------------- reference

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from ..atomic import atomic_write
 from ..rules import FEATURES, SCOPES, Rules
+from ..text_files import read_json_file
 from .c45 import C45, C45_FORMAT
 from .cart import TableTree
 from .model import ALGORITHMS, MODEL_FORMAT, ActivityModel, ModelError
@@ -53,25 +54,7 @@ def _shown(x) -> str:
 
 def _read_json(path: Path, what: str, hint: str):
     """The JSON document of a ``what`` file, or a one-line :class:`ModelError` naming it."""
-    try:
-        with open(path, encoding="utf-8") as f:
-            text = f.read()
-    except FileNotFoundError:
-        raise ModelError(f"{path}: no such {what} file; {hint}") from None
-    except IsADirectoryError:
-        raise ModelError(f"{path}: a folder, not a {what} file; {hint}") from None
-    except UnicodeDecodeError:
-        raise ModelError(f"{path}: not JSON (not UTF-8 text); {hint}") from None
-    except OSError as e:
-        raise ModelError(f"{path}: cannot read the {what} file ({e.strerror or 'read error'})") from None
-    if not text.strip():
-        raise ModelError(f"{path}: empty file, not a {what}; {hint}")
-    try:
-        return json.loads(text)
-    except json.JSONDecodeError as e:
-        raise ModelError(f"{path}: line {e.lineno}, column {e.colno}: not JSON; {hint}") from None
-    except RecursionError:
-        raise ModelError(f"{path}: nested too deeply to be a {what} file; {hint}") from None
+    return read_json_file(path, ModelError, what=f"{what} file", hint=hint)
 
 
 def _not_in_form(e: Exception) -> str:

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from ...options import SEED, add_common, add_option, detail
 from ...reasoner.errors import VrdemoError
+from ...reasoner.text_files import read_json_file
 
 __all__ = ["register", "cmd_execute", "load_plan", "scene_for_plan", "seed_argument", "PLAN_VERSION"]
 
@@ -70,21 +71,7 @@ def read_plan(path) -> dict:
     """A plan document (``reasoner.taskgraph.plan_json``) from a file, checked as far as its format and
     version; a one-line :class:`ExecuteError` naming the file and the place otherwise."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError:
-        raise ExecuteError(f"{path}: not a text file; {PLAN_HINT}") from None
-    except OSError as e:
-        raise ExecuteError(f"{path}: cannot read ({e.strerror or 'read error'})") from None
-    if not text.strip():
-        raise ExecuteError(f"{path}: empty file; {PLAN_HINT}")
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise ExecuteError(f"{path}: line {e.lineno}, column {e.colno}: not JSON ({e.msg.lower()}); "
-                           f"{PLAN_HINT}") from None
-    except ValueError:                       # numbers too long to read, and the like
-        raise ExecuteError(f"{path}: not JSON; {PLAN_HINT}") from None
+    doc = read_json_file(path, ExecuteError, what="plan", hint=PLAN_HINT)
     if not isinstance(doc, dict) or doc.get("format") != "vrdemo-plan":
         raise ExecuteError(f"{path}: not a plan (no \"format\": \"vrdemo-plan\"); {PLAN_HINT}")
     version = doc.get("version")
