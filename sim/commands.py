@@ -15,12 +15,14 @@ from ..options import (SEED, Integer, Number, Parser, ProgressLine, UsageError, 
                        check_output, detail, want_progress)
 
 __all__ = ["register", "cmd_record", "cmd_replay", "shipped_scenes", "check_scene", "ReplayProgress",
-           "PERSON_COUNT"]
+           "PERSON_COUNT", "STYLE_NAMES"]
 
 #: The longest a GIF frame can last, s (its delay is 16 bits of hundredths of a second).
 GIF_LONGEST = 655.35
 #: How many simulated people there are (``len(vrdemo.sim.humans.PERSONS)``, not imported to parse).
 PERSON_COUNT = 8
+#: The styles the simulated people can work in (``vrdemo.sim.humans.styles.STYLES``, not imported to parse).
+STYLE_NAMES = ("reference", "gap", "profiles", "flowing", "continuous", "tremor", "layout", "bare")
 
 
 def _fail(msg: str) -> int:
@@ -85,10 +87,10 @@ def cmd_record(args) -> int:
     started = time.perf_counter()
     try:
         out = record(scene, args.person, args.seed, args.output, physics=not args.kinematic,
-                     axes=args.axes)
+                     axes=args.axes, style=args.style)
     except OSError as e:
         return _fail(f"{args.output}: {e.strerror or e}")
-    detail(args, f"recorded scene {scene.name}, person {args.person}, seed {args.seed} in "
+    detail(args, f"recorded scene {scene.name}, person {args.person}, style {args.style}, seed {args.seed} in "
                  f"{time.perf_counter() - started:.1f} s")
     print(out)
     return 0
@@ -202,6 +204,13 @@ def register(subparsers) -> None:
     add_option(p, "-o", "--output", required=True, metavar="PATH",
                allowed="a .jsonl or .jsonl.gz file in an existing folder",
                help="recording to write (.jsonl, or .jsonl.gz gzipped)")
+    p.add_argument("--style", choices=STYLE_NAMES, default="reference",
+                   help="how the person does the task: reference; gap (touching parts 1-4 mm apart); "
+                        "profiles (movements that peak early or late, or cruise); flowing (the push flows "
+                        "out of the turn); continuous (carry, approach, turn and push as one movement); "
+                        "tremor (slower, larger); layout (parts up to 6 cm and 30 degrees from their places); "
+                        "bare (poses and grips only: held, contacts, connectable and snaps left out) "
+                        "(default: %(default)s)")
     p.add_argument("--kinematic", action="store_true",
                    help="kinematic world (no physics, as the shipped examples) instead of PyBullet")
     p.add_argument("--axes", choices=["z-up", "unity"], default="z-up",

@@ -366,7 +366,7 @@ def test_messages_of_other_modules_still_in_the_codes_words(tmp_path, capsys, ca
 def test_plan_messages_name_the_file_and_what_to_do(tmp_path, capsys):
     _bad_inputs(tmp_path)
     code, _, err = run(capsys, "execute", tmp_path / "empty.json")
-    assert_one_error(code, err, "empty.json: empty file; a plan is the JSON that vrdemo reason REC "
+    assert_one_error(code, err, "empty.json: empty file, not a plan; a plan is the JSON that vrdemo reason REC "
                                 "--taskgraph plan.json writes")
     code, _, err = run(capsys, "execute", tmp_path / "notjson.json")
     assert_one_error(code, err, "notjson.json: line 1, column 2: not JSON")
@@ -565,10 +565,12 @@ def test_record_refuses_an_output_it_cannot_write_before_simulating(tmp_path, ca
     assert files_in(tmp_path) == []
 
 
-def test_person_count_is_the_simulators():
-    from vrdemo.sim.commands import PERSON_COUNT
+def test_person_count_and_style_names_are_the_simulators():
+    from vrdemo.sim.commands import PERSON_COUNT, STYLE_NAMES
     from vrdemo.sim.humans import PERSONS
+    from vrdemo.sim.humans.styles import STYLES
     assert PERSON_COUNT == len(PERSONS)
+    assert list(STYLE_NAMES) == list(STYLES)
 
 
 # --------------------------------------------------------------------------- 6. docs/cli.md

@@ -24,12 +24,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
 __all__ = ["Style", "STYLES", "get_style", "PROFILES", "profile"]
 
 
+# numpy is imported where it is used: the command line reads the style names without it
+
 def _minjerk(t):
+    import numpy as np
     t = np.clip(t, 0.0, 1.0)
     return t * t * t * (10.0 - 15.0 * t + 6.0 * t * t)
 
@@ -43,6 +44,7 @@ def _bell(t, peak: float):
     (Plamondon's lognormal model of rapid movements, Biol. Cybern. 72, 1995);
     a peak past the middle is a movement that brakes hard at its target.
     """
+    import numpy as np
     a = 2.0 + 4.0 * peak
     b = 2.0 + 4.0 * (1.0 - peak)
     grid = np.linspace(0.0, 1.0, 513)
@@ -61,6 +63,7 @@ def _late(t):
 
 def _trapezoid(t, ramp: float = 0.25):
     """Constant speed between a smooth rise and fall of ``ramp`` of the time each (a cruise)."""
+    import numpy as np
     grid = np.linspace(0.0, 1.0, 513)
     rise = np.clip(grid / ramp, 0.0, 1.0)
     fall = np.clip((1.0 - grid) / ramp, 0.0, 1.0)
@@ -114,17 +117,17 @@ class Style:
         if self.tremor_scale < 0 or not (0 < self.tremor_hz[0] <= self.tremor_hz[1]):
             raise ValueError(f"style {self.name}: tremor must be a scale >= 0 and 0 < low <= high Hz")
 
-    def shape(self, rng: np.random.Generator):
+    def shape(self, rng):
         """One movement's position profile, drawn from :attr:`profiles`."""
         name = self.profiles[int(rng.integers(len(self.profiles)))] if len(self.profiles) > 1 else self.profiles[0]
         return PROFILES[name]
 
-    def gap(self, rng: np.random.Generator) -> float:
+    def gap(self, rng) -> float:
         """The gap kept between the boxes while turning a part, m (drawn per join)."""
         lo, hi = self.turn_gap
         return lo if hi <= lo else float(rng.uniform(lo, hi))
 
-    def place(self, rng: np.random.Generator) -> tuple[float, float, float]:
+    def place(self, rng) -> tuple[float, float, float]:
         """How far a part lies from its scene place: dx, dy (m) and a turn about z (rad)."""
         dist, deg = self.layout
         if dist <= 0 and deg <= 0:
