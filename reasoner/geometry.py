@@ -8,7 +8,7 @@ against.
 
 Unity's axes (left-handed, y up: x right, y up, z forward, "RUF") map to
 the right-handed z-up axes used everywhere else ("FLU") the way Unity's
-ROS-TCP-Connector does (``spec/recording-v1.md``): x_flu = z_unity,
+ROS-TCP-Connector does (docs/recording-format.md): x_flu = z_unity,
 y_flu = -x_unity, z_flu = y_unity, and (x, y, z, w)_flu = (z, -x, y, -w)_unity.
 The recording reader converts with :func:`unity_to_flu` and
 :func:`unity_quat_to_flu`; the simulator's writer with ``inverse=True``:

@@ -1,4 +1,4 @@
-"""Write recordings in format v1 (/work/shared/spec/recording-v1.md).
+"""Write recordings in format v1 (docs/recording-format.md).
 
 JSON Lines, gzip when the name ends in ``.gz`` (mtime 0, so the same inputs
 give the same bytes), numbers rounded, written to a temporary file in the

@@ -36,7 +36,7 @@ def test_report_order_comes_from_the_rules():
 
 
 def test_display_names_are_the_rules_names():
-    # one name per activity: the rules' name, never an alias (issue 10, item 6)
+    # one name per activity: the rules' name, never an alias
     assert display_name("Take") == "Take"
     assert display_name("PinInHole") == "PinInHole"
     assert display_name("Reach") == "Reach"

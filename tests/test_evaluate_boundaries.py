@@ -1,4 +1,4 @@
-"""Boundary offsets (issue 10: boundaries within 3 frames of the truth's at the median).
+"""Boundary offsets (the bar: boundaries within 3 frames of the truth's at the median).
 
 Tiny hand-made label lists whose offsets are known by hand, then the report
 and the command line on a shipped example.

@@ -2,7 +2,7 @@
 
 The facts type each labelled frame with its activity class; HermiT gets one
 individual per distinct (scope, attribute values, class) of a recording's
-frames (MEASURED.md: all frames would take minutes, the distinct ones a few
+frames (all frames would take minutes, the distinct ones a few
 seconds) together with the core ontology and the generated definitions.
 The frames CSV of the same pass must agree with the definitions too: the
 onset stage writes the attributes it gave its relabelled frames in both.

@@ -1,4 +1,4 @@
-"""The plan's quality bar on every shipped example (issue 11): one join step per snap, every
+"""The plan's quality bar on every shipped example: one join step per snap, every
 snapped connector pair named, at most 1.25 times as many steps as true non-idle segments."""
 import pytest
 

@@ -1,4 +1,4 @@
-"""Tests for the recording reader (spec/recording-v1.md): good input, chunks, the two frame paths."""
+"""Tests for the recording reader (docs/recording-format.md): good input, chunks, the two frame paths."""
 import copy
 import json
 import math

@@ -1,4 +1,4 @@
-"""Definitions govern the model: user activities are used or named, never silently dropped (issue 10)."""
+"""Definitions govern the model: user activities are used or named, never silently dropped."""
 import json
 import shutil
 from collections import Counter

@@ -11,7 +11,7 @@ Frame labels are sequences with one entry per frame: an activity name
 * :mod:`.segments_metrics`: segment-level scores of action segmentation,
   the Edit score (:func:`edit_score`) and F1@k (:func:`f1_at_overlap`);
 * :mod:`.boundaries`: how far predicted starts and ends of each activity
-  lie from the truth's (:func:`boundary_scores`), and issue 10's bar of
+  lie from the truth's (:func:`boundary_scores`), and the bar of
   3 frames at the median (:func:`boundary_verdict`);
 * :mod:`.report`: :func:`evaluate_channels`, which combines the hand
   channels ("left", "right", "both") into a :class:`Report` (an activity

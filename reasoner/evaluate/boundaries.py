@@ -13,7 +13,7 @@ is *missed* and has no offset (it is counted, not given a large number).
 Boundaries are found per recording and per channel; the offsets are then
 pooled per activity and channel kind ("hand" pools "left" and "right";
 "both" is the two-hand channel): :func:`boundary_scores` gives one
-:class:`BoundaryScores` per pair. Issue 10's bar is a median absolute
+:class:`BoundaryScores` per pair. The boundary bar is a median absolute
 offset within :data:`BOUNDARY_BAR` frames for every activity, taken over
 all its true boundaries with a missed one counting as beyond the window
 (:func:`boundary_verdict`).
@@ -33,7 +33,7 @@ __all__ = ["BOUNDARY_WINDOW", "BOUNDARY_BAR", "SIDES", "channel_kind", "boundari
 #: How many frames either side of a true boundary a predicted one is looked for.
 BOUNDARY_WINDOW: int = 30
 
-#: Issue 10's bar: every activity's median absolute offset (missed boundaries beyond the window) within this many frames.
+#: The boundary bar: every activity's median absolute offset (missed boundaries beyond the window) within this many frames.
 BOUNDARY_BAR: float = 3.0
 
 #: The two sides of a segment, in report order.
@@ -289,7 +289,7 @@ def boundary_scores(parts: Iterable[tuple[str, Sequence, Sequence]],
 
 
 def boundary_verdict(scores: Iterable[BoundaryScores], bar: float = BOUNDARY_BAR) -> tuple[bool, list[str]]:
-    """Issue 10's bar over the activities the truth has boundaries of.
+    """The boundary bar over the activities the truth has boundaries of.
 
     Returns
     -------

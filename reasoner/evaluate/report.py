@@ -135,7 +135,7 @@ class Report:
     near_boundary: dict = field(default_factory=dict)
 
     def boundary_verdict(self) -> tuple[bool, list[str]]:
-        """Issue 10's bar: ``(met, failing)``, every activity's median absolute
+        """The boundary bar: ``(met, failing)``, every activity's median absolute
         boundary offset within :data:`~.boundaries.BOUNDARY_BAR` frames."""
         return boundary_verdict(self.boundaries, BOUNDARY_BAR)
 

@@ -4,7 +4,7 @@ A recording's facts type every labelled frame and hand-frame with its
 activity class and give it its attribute values. Whether they agree with the
 ontology's definitions depends only on the (scope, attribute values,
 activity class) of each frame, so a reasoner needs one individual per
-distinct triple of these, not one per frame (MEASURED.md: HermiT on every
+distinct triple of these, not one per frame (HermiT on every
 frame of a recording takes minutes; on the distinct ones, a second).
 
 >>> sig = FrameSignature("hand", (("Moving", "Move"),), "Reach")

@@ -1,6 +1,6 @@
 """Streaming reader and validator for demonstration recordings, format v1.
 
-The contract is ``spec/recording-v1.md``. A recording is JSON Lines (plain or
+The contract is docs/recording-format.md. A recording is JSON Lines (plain or
 gzip, decided by the magic bytes): a header line, then one frame per line.
 The reader turns it into a :class:`~vrdemo.reasoner.records.Header` and a
 stream of :class:`~vrdemo.reasoner.records.Chunk` s (struct-of-arrays blocks

@@ -5,7 +5,7 @@ connector pairs were joined (its snap events) and where each part lay. The
 robot's is read from its world when it is done. :func:`compare` says whether
 they agree: the same connector pairs joined, and every part of the assembly
 within ``position_tolerance`` metres and ``angle_tolerance`` degrees of where
-the person put it (defaults: 1 cm, 5 degrees, issue 11).
+the person put it (defaults: 1 cm, 5 degrees).
 
 >>> import numpy as np
 >>> still = (0, 0, 0, 1)

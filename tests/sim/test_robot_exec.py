@@ -1,4 +1,4 @@
-"""The simulated UR5 performs a demonstrated plan (issue 11, parts 5-7)."""
+"""The simulated UR5 performs a demonstrated plan."""
 import copy
 import json
 from pathlib import Path

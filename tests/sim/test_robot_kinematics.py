@@ -18,7 +18,7 @@ from vrdemo.sim.world import bullet_client
 pytestmark = pytest.mark.sim
 
 MM, DEG = 1e-3, math.radians(1.0)
-REFERENCE = [(np.zeros(6), (-0.81725, -0.19145, -0.005491)),           # MEASURED.md
+REFERENCE = [(np.zeros(6), (-0.81725, -0.19145, -0.005491)),           # the flange at zero, by the DH table (docs/robot.md)
              (np.array([0, -math.pi / 2, 0, -math.pi / 2, 0, 0]), (0.0, -0.19145, 1.001059))]
 
 
