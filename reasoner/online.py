@@ -17,7 +17,7 @@ from collections import deque
 from typing import NamedTuple
 
 from .attributes import FrameInput, StreamingAttributes, frame_inputs
-from .onsets import OnsetRefiner
+from .onsets import OnsetRefiner, moving_of, pair_moving
 from .pipeline import REFINED_BY
 from .records import Chunk, Header, Segment
 from .segments import Segmenter
@@ -44,7 +44,7 @@ class FrameLabels(NamedTuple):
     in_hand: tuple          # per hand: the object index in hand, -1 Null
     acted_on: tuple         # per hand: the object index acted on, -1 Null
     closed: tuple           # per hand: HandState is Close
-    refined: tuple          # per hand: the refining stage's name, or None
+    refined: tuple          # per hand, then the two hands: the refining stage's name, or None
 
 
 # FrameLabels(...) runs the named tuple's generated __new__, a Python function that binds each field
@@ -83,6 +83,7 @@ class OnlineRecogniser:
         self.names = model.classes + [None]     # code -1 (no activity) picks None
         self.onsets = OnsetRefiner.from_rules(model.rules, model.classes, header.rate_hz, len(header.hands))
         self.held: deque = deque()        # frames waiting for their onset decision, with the trees' codes
+        self.moves = moving_of(model.rules, model.classes)
 
     @property
     def snaps(self) -> list[dict]:
@@ -106,12 +107,15 @@ class OnlineRecogniser:
             bc = -1
         return hc, bc, rows, a.edge_speed, a.edge_angular
 
-    def _finish(self, a, bc, hd, hc) -> tuple[FrameLabels, list[Segment]]:
-        """A frame the onset stage has finished: its hand codes ``hc``, the trees' ``hd`` and ``bc``."""
+    def _finish(self, a, bd, hd, hc) -> tuple[FrameLabels, list[Segment]]:
+        """A frame the onset stage has finished: its hand codes ``hc``, the trees' ``hd`` and ``bd``."""
+        bc = bd
+        if a.both_valid and hc != hd:             # the pair moves as the hands' labels have it
+            bc = self.both_table[both_code(pair_moving(hc, a.moving, self.moves), a.close, a.collide, a.connect)]
         segs = self.seg.push(a.t, hc, bc, a.in_hand, a.acted_on)
         names = self.names
-        by = REFINED_BY["hand"]
-        refined = tuple([by if x != y else None for x, y in zip(hc, hd)])
+        by, by_both = REFINED_BY["hand"], REFINED_BY["both"]
+        refined = tuple([by if x != y else None for x, y in zip(hc, hd)]) + (by_both if bc != bd else None,)
         return _labels(FrameLabels, (a.line, a.t, tuple([names[c] for c in hc]), names[bc],
                                      a.moving, a.in_hand, a.acted_on, a.closed, refined)), segs
 

@@ -13,7 +13,10 @@ The stage changes labels only. The frames CSV and the facts write every
 frame's attributes as the attribute stage made them, and say which frames'
 labels this stage gave (``left_refined_by``, ``vr:refinedBy``): a frame's
 type in the facts is the activity its attributes define, so a relabelled
-frame never contradicts its attributes. While it walks back, the stage keeps
+frame never contradicts its attributes. The pair moves where either hand
+does, so where the stage gives a hand a movement (or takes one away), the
+two-hand label is the trees' for the pair's Moving as the hands' labels have
+it (:func:`pair_moving`), refined by this stage too (``both_refined_by``). While it walks back, the stage keeps
 its own copy of the frames' attributes, in which a relabelled frame takes
 what its label's definition names (:func:`onset_takes`: Moving Move, and the
 movement's object where the definition needs one); that copy is what lets a
@@ -71,7 +74,7 @@ from .rules import FEATURES, Rules
 from .tree import pattern_bits
 
 __all__ = ["HAND_FIELDS", "onset_pairs", "onset_takes", "onset_step", "onset_run", "OnsetRefiner",
-           "refine_onsets", "hand_attributes"]
+           "refine_onsets", "hand_attributes", "moving_of", "pair_moving"]
 
 #: The hand attributes in the rows of the stage's attribute arrays: (attribute, Attributes field).
 HAND_FIELDS = tuple(zip(FEATURES["hand"], ("moving", "in_hand", "acted_on", "closed")))
@@ -83,6 +86,28 @@ _HANDSTATE_ROW = [f for _, f in HAND_FIELDS].index("closed")
 def hand_attributes(a: Attributes) -> np.ndarray:
     """The hand attributes of a chunk as the stage takes them: ``(n, 4, H)`` int64, rows :data:`HAND_FIELDS`."""
     return np.stack([getattr(a, f) for _, f in HAND_FIELDS], axis=1).astype(np.int64)
+
+
+def moving_of(rules: Rules, classes: list[str]) -> list[int]:
+    """Per class index: 1 where the activity's definition says the hand moves, 0 still, -1 either.
+
+    >>> from vrdemo.reasoner.rules import load_rules
+    >>> moving_of(load_rules(), ["Take", "PutSomethingSomewhere", "Reach"])
+    [0, 1, -1]
+    """
+    defs = {a.name: a.pattern for a in rules.activities_for("hand")}
+    value = {"Move": 1, "NotMove": 0}
+    return [value.get(defs.get(c, {}).get("Moving"), -1) for c in classes]
+
+
+def pair_moving(codes, moving, table) -> list | np.ndarray:
+    """The pair's Moving as the hands' labels have it: a hand whose label is a movement moves, one whose
+    label is a still activity does not, and otherwise its Moving stands. ``codes`` and ``moving``
+    (n, H) arrays, or one frame's H values; ``table`` as :func:`moving_of` gives it."""
+    if isinstance(codes, np.ndarray):
+        t = np.asarray(table + [-1], np.int64)[codes]        # code -1 (no activity) picks -1
+        return np.where(t >= 0, t == 1, moving).any(axis=1)
+    return any((table[c] == 1) if c >= 0 and table[c] >= 0 else m for c, m in zip(codes, moving))
 
 
 def onset_pairs(rules: Rules, classes: list[str]) -> dict[int, set[int]]:

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import csv
 from collections import deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from itertools import chain
 from pathlib import Path
 
@@ -27,7 +27,7 @@ import numpy as np
 
 from .atomic import AtomicFile
 from .attributes import AttributeEngine, compute_attributes
-from .onsets import OnsetRefiner, hand_attributes
+from .onsets import OnsetRefiner, hand_attributes, moving_of, pair_moving
 from .tree import ActivityModel
 from .recording import open_recording
 from .records import Header, ReadReport, Segment
@@ -36,9 +36,9 @@ from .segments import Segmenter, sort_segments
 __all__ = ["ReasonResult", "reason", "FRAME_COLUMNS", "REFINED_BY", "recording_id"]
 
 #: The stage that may give a frame another label than the definitions give its attributes (the
-#: trees' label), per kind of channel: a hand's movement's onset and end (:mod:`.onsets`). The
-#: two-hand channel's labels are the trees'.
-REFINED_BY = {"hand": "onsets"}
+#: trees' label), per kind of channel: where a hand's movement begins and ends (:mod:`.onsets`), and
+#: so where the pair moves.
+REFINED_BY = {"hand": "onsets", "both": "onsets"}
 
 
 def recording_id(path) -> str:
@@ -67,6 +67,7 @@ class ReasonResult:
     source: str = ""
     withdrawn: list[dict] = field(default_factory=list)   # joins derived, then withdrawn (:mod:`.attributes.engine`)
     hand_defined: np.ndarray | None = None   # (n, H) the trees' hand codes (the definitions'), before the onsets
+    both_defined: np.ndarray | None = None   # (n,) likewise for the two-hand channel
 
     @property
     def frames(self) -> int:
@@ -86,11 +87,14 @@ class ReasonResult:
     def refined(self, channel: str) -> list:
         """Per frame of one channel: the stage that gave the frame its label (:data:`REFINED_BY`),
         or None where the label is the definitions' (the trees' label of its attributes)."""
-        if channel not in self.header.hands or self.hand_defined is None:
+        if channel == "both" and self.both_defined is not None:
+            final, defined, by = self.both_codes, self.both_defined, REFINED_BY["both"]
+        elif channel in self.header.hands and self.hand_defined is not None:
+            k = self.header.hands.index(channel)
+            final, defined, by = self.hand_codes[:, k], self.hand_defined[:, k], REFINED_BY["hand"]
+        else:
             return [None] * self.frames
-        k = self.header.hands.index(channel)
-        by = REFINED_BY["hand"]
-        return [by if x else None for x in (self.hand_codes[:, k] != self.hand_defined[:, k]).tolist()]
+        return [by if x else None for x in (final != defined).tolist()]
 
 
 FRAME_COLUMNS = ["t", "left", "right", "both", "line"]
@@ -100,7 +104,7 @@ GIVEN, DERIVED = "given", "derived"
 
 def _frame_header(hands) -> list[str]:
     cols = list(FRAME_COLUMNS)
-    cols += [f"{h}_refined_by" for h in hands]
+    cols += [f"{ch}_refined_by" for ch in (*hands, "both")]
     for h in hands:
         cols += [f"{h}_Moving", f"{h}_ObjectInHand", f"{h}_ObjectInHand_source", f"{h}_ObjectActedOn",
                  f"{h}_HandState", f"{h}_speed", f"{h}_angular_speed"]
@@ -121,14 +125,15 @@ class _FramesCsv:
         self.csv = csv.writer(self.w.f, lineterminator="\n")
         self.csv.writerow(_frame_header(header.hands))
 
-    def write(self, a, hand_codes, both_codes, hand_defined):
+    def write(self, a, hand_codes, both_codes, hand_defined, both_defined):
         hands = self.header.hands
         names, ids = self.names, self.ids
         H = len(hands)
         col = {h: k for k, h in enumerate(hands)}
         hc, bc = hand_codes.tolist(), both_codes.tolist()
         hby = (hand_codes != hand_defined).tolist()
-        by_hand = REFINED_BY["hand"]
+        bby = (both_codes != both_defined).tolist()
+        by_hand, by_both = REFINED_BY["hand"], REFINED_BY["both"]
         mv, ih, ao, cl = a.moving.tolist(), a.in_hand.tolist(), a.acted_on.tolist(), a.closed.tolist()
         sp, an = a.speed.tolist(), a.angular.tolist()
         bv, cs, co, cn, di = (a.both_valid.tolist(), a.close.tolist(), a.collide.tolist(),
@@ -142,6 +147,7 @@ class _FramesCsv:
                  names[hc[k][col["right"]]] if "right" in col else "",
                  names[bc[k]], int(a.line[k])]
             r += [by_hand if hby[k][h] else "" for h in range(H)]
+            r.append(by_both if bby[k] else "")
             for h in range(H):
                 r += ["Move" if mv[k][h] else "NotMove", ids[ih[k][h]], src[hg[k]], ids[ao[k][h]],
                       "Close" if cl[k][h] else "Open", f"{sp[k][h]:.4f}", f"{an[k][h]:.4f}"]
@@ -169,7 +175,7 @@ def reason(path, model: ActivityModel, *, allow_truncated: bool = False,
     header = rec.header
     engine = AttributeEngine(header, rules.thresholds)
     H = len(header.hands)
-    acc = {k: [] for k in ("t", "line", "hand", "both", "in_hand", "acted", "hand_defined")}
+    acc = {k: [] for k in ("t", "line", "hand", "both", "in_hand", "acted", "hand_defined", "both_defined")}
     truth_q: deque = deque()
     truth_all: list = []
     has_truth = False
@@ -187,7 +193,7 @@ def reason(path, model: ActivityModel, *, allow_truncated: bool = False,
         nonlocal has_truth
         done = 0
         attrs = compute_attributes(header, chunks(), rules.thresholds, engine)
-        for a, hc, bc, hd in _refined(attrs, model, header):
+        for a, hc, bc, hd, bd in _refined(attrs, model, header):
             tr = truth_q.popleft()
             has_truth = has_truth or any(x is not None for x in tr)
             truth_all.extend(tr)
@@ -196,21 +202,23 @@ def reason(path, model: ActivityModel, *, allow_truncated: bool = False,
             acc["hand"].append(hc.astype(np.int16))
             acc["both"].append(bc)
             acc["hand_defined"].append(hd.astype(np.int16))
+            acc["both_defined"].append(bd.astype(np.int16))
             acc["in_hand"].append(a.in_hand.astype(np.int16))
             acc["acted"].append(a.acted_on.astype(np.int16))
             segments.extend(segmenter.push_chunk(a.t, hc, bc, a.in_hand, a.acted_on))
             if sink is not None:
-                sink.write(a, hc, bc, hd)
+                sink.write(a, hc, bc, hd, bd)
             done += len(a)
             if progress is not None:
                 progress(done)
-            yield a, hc, bc, hd
+            yield a, hc, bc, hd, bd
 
     def finish() -> ReasonResult:
         if acc["t"]:
             cat = {k: np.concatenate(v) for k, v in acc.items()}
         else:                                   # no frame: empty columns of the right shapes
             cat = {"t": np.zeros(0), "line": np.zeros(0, np.int64), "both": np.zeros(0, np.int16),
+                   "both_defined": np.zeros(0, np.int16),
                    **{k: np.zeros((0, H), np.int16) for k in ("hand", "in_hand", "acted", "hand_defined")}}
         t, hand, both, ih, ao = cat["t"], cat["hand"], cat["both"], cat["in_hand"], cat["acted"]
         segs = sort_segments(segments + segmenter.flush(), header.hands)
@@ -228,7 +236,7 @@ def reason(path, model: ActivityModel, *, allow_truncated: bool = False,
             truth = {ch: list(col) for ch, col in zip(("left", "right", "both"), zip(*rows))}
         return ReasonResult(header, rec.report, model.classes, t, cat["line"], hand, both, ih, ao, segs,
                             list(engine.snaps), truth, str(path), list(engine.withdrawn),
-                            cat["hand_defined"])
+                            cat["hand_defined"], cat["both_defined"])
 
     result = None
     try:
@@ -240,13 +248,12 @@ def reason(path, model: ActivityModel, *, allow_truncated: bool = False,
 
             def attrs_iter():
                 nonlocal read_all
-                for a, hc, bc, hd in labelled():
-                    both = [names[c] for c in bc.tolist()]
+                for a, hc, bc, hd, bd in labelled():
                     labels.append({
                         **{h: [names[c] for c in hc[:, k].tolist()] for k, h in enumerate(header.hands)},
-                        "both": both,
+                        "both": [names[c] for c in bc.tolist()],
                         "defined": {**{h: [names[c] for c in hd[:, k].tolist()] for k, h in enumerate(header.hands)},
-                                    "both": both}})
+                                    "both": [names[c] for c in bd.tolist()]}})
                     yield a
                 read_all = True
 
@@ -279,7 +286,7 @@ def reason(path, model: ActivityModel, *, allow_truncated: bool = False,
 
 def _refined(attrs, model: ActivityModel, header: Header):
     """Attribute chunks with their labels, each held back until it is final: ``(attributes, hand
-    codes, two-hand codes, the trees' hand codes)``.
+    codes, two-hand codes, the trees' hand codes, the trees' two-hand codes)``.
 
     The trees' codes are the labels the definitions give the attributes. A
     movement recognised at the start of one chunk may give its onset frames
@@ -287,10 +294,12 @@ def _refined(attrs, model: ActivityModel, header: Header):
     a chunk is yielded once its frames are final: ``onset_max_back`` seconds
     of frames follow it. The attributes come out as the attribute stage made
     them; where the onset stage gave a hand's frame another label, the hand
-    codes differ from the trees'. The two-hand codes are the trees'.
+    codes differ from the trees', and the two-hand code is the trees' for the
+    pair's Moving as the hands' labels have it (:func:`.onsets.pair_moving`).
     """
     H = len(header.hands)
     onsets = OnsetRefiner.from_rules(model.rules, model.classes, header.rate_hz, H)
+    moves = moving_of(model.rules, model.classes)
     pending: deque = deque()                   # attributes not final yet, with the trees' codes
     final_c = np.zeros((0, H), np.int64)       # refined hand codes of their first frames
     for a in chain(attrs, [None]):
@@ -304,5 +313,7 @@ def _refined(attrs, model: ActivityModel, header: Header):
         while pending and len(final_c) >= len(pending[0][0]):
             a0, hd, bd = pending.popleft()
             n = len(a0)
-            yield a0, final_c[:n], bd.astype(np.int16), hd
+            c = final_c[:n]
+            paired = replace(a0, both_moving=pair_moving(c, a0.moving, moves))   # for the label, not written
+            yield a0, c, model.label_codes(paired)[1], hd, bd.astype(np.int16)
             final_c = final_c[n:]

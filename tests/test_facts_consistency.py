@@ -104,7 +104,7 @@ def test_every_label_of_the_frames_csv_meets_its_definition_or_says_which_stage_
     defs = {(a.scope, a.name): a for a in rules.activities}
     refined = 0
     for name, (_, frames) in written.items():
-        both_frames = 0
+        both_frames = refined_both = 0
         with open(frames, newline="") as f:
             for row in csv.DictReader(f):
                 for hand in ("left", "right"):
@@ -115,17 +115,21 @@ def test_every_label_of_the_frames_csv_meets_its_definition_or_says_which_stage_
                         act = defs[("hand", row[hand])]
                         assert act.matches(_csv_values(row, hand)), (name, row["t"], hand, row[hand])
                 if row["both"]:
+                    # every two-hand label, refined or not, is true of the flags and the distance: the
+                    # stage only moved where the pair moves, with its hands
                     have = {"ObjectDistance": row["ObjectDistance"], "CollideFlag": row["CollideFlag"],
                             "ConnectFlag": row["ConnectFlag"]}
                     assert all(have[a] == v for a, v in defs[("both", row["both"])].when if a in have), \
                         (name, row["t"], row["both"])
-                    both_frames += 1
-        # the CSV and the facts label as many two-hand frames (the same pass, the same attributes)
+                assert row["both_refined_by"] in ("", "onsets")
+                both_frames += bool(row["both"]) and not row["both_refined_by"]
+                refined_both += bool(row["both_refined_by"])
+        # the CSV and the facts type as many two-hand frames where no stage refined them
         labelled = Counter()
         for s, n in signatures[name].items():
             if s.activity is not None:
                 labelled[s.scope] += n
-        assert both_frames == labelled["both"], name
+        assert both_frames <= labelled["both"] <= both_frames + refined_both, name
     assert refined > 0                      # the onset stage did relabel frames, and said so
 
 

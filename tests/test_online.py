@@ -73,6 +73,7 @@ def test_online_and_batch_write_the_attributes_as_computed_and_mark_the_same_ref
             assert row[f"{hand}_ObjectActedOn"] == (ids[x.acted_on[h]] if x.acted_on[h] >= 0 else "")
             assert row[f"{hand}_refined_by"] == (x.refined[h] or "") == (res.refined(hand)[k] or "")
             refined += x.refined[h] is not None
+        assert row["both_refined_by"] == (x.refined[-1] or "") == (res.refined("both")[k] or "")
     assert refined > 0                    # the stage did give frames the movements they begin or end
     # a refined frame's label is the stage's; elsewhere it is the trees' label of the attributes
     for h, hand in enumerate(header.hands):
