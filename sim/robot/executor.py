@@ -8,13 +8,15 @@ true poses are read once, at the end, by the judge
 (:meth:`RobotWorld.end_state`, :func:`.check.compare`).
 
 Each primitive call runs within its time limit (simulated seconds), its
-postcondition is checked, a failed one is retried once; every call is
-printed as it ends (one line, flushed); the first call that fails twice
-stops the run with its reason.
+postcondition is checked, a failed one is retried once (:func:`run_call`);
+every call is printed as it ends (one line, flushed); the first call that
+fails twice stops the run with its reason. The plan's steps, their calls and
+the order one arm follows are the reasoner's
+(``reasoner.taskgraph.robot_steps``). :func:`judged` judges any performer
+of that signature, such as the behaviour tree's (:mod:`.trees`).
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from dataclasses import dataclass
@@ -22,14 +24,15 @@ from typing import Callable
 
 import numpy as np
 
+from ...reasoner.taskgraph.robot_steps import one_arm_order, plan_joins, plan_pose, steps_from_plan
 from ..poses import compose, inverse, quat_matrix
 from .check import EndState, Verdict, compare
-from .planner import PlanError, Step, expand, order
+from .planner import Call, PlanError, Step, expand
 from .postconditions import POSTCONDITIONS, missing_names
 from .primitives import PRIMITIVES, Context
 
-__all__ = ["ExecutionReport", "CallResult", "execute", "perform", "steps_from_plan", "one_arm_order",
-           "plan_targets", "person_end_state", "check_plan", "PLACE_DROP"]
+__all__ = ["ExecutionReport", "CallResult", "execute", "judged", "perform", "context", "run_call", "call_line",
+           "steps_from_plan", "one_arm_order", "plan_targets", "person_end_state", "check_plan", "PLACE_DROP"]
 
 PLACE_DROP = 0.002     # m: a part is set down this far above where it rests
 
@@ -69,125 +72,14 @@ class ExecutionReport:
         return "\n".join(lines)
 
 
-def _pose(d):
-    if not d:
-        return None
-    return (tuple(float(x) for x in d["position"]), tuple(float(x) for x in d["quaternion"]))
-
-
-def _joins(doc) -> list[dict]:
-    return [s for s in doc["steps"] if (s.get("goal") or {}).get("type") == "join"]
-
-
-def _joins_pair(join: dict, pair: list, groups: dict) -> bool:
-    """Whether ``join`` joins the sub-assemblies of the two parts ``pair`` (by membership, as the
-    plan's snaps name them; without them, the join's own two parts)."""
-    if len(pair) != 2:
-        return False
-    g = join["goal"]
-    sides = groups.get(join["id"]) or [{g["moved"]}, {g["reference"]}]
-    if len(sides) != 2:
-        return False
-    a, b = pair
-    return (a in sides[0] and b in sides[1]) or (b in sides[0] and a in sides[1])
-
-
-def steps_from_plan(doc: dict) -> list[Step]:
-    """The plan JSON's steps as :class:`planner.Step` (part, mate, connectors, goal, kind).
-
-    An ``align`` step takes its pair's join (the next join of the two parts'
-    sub-assemblies): its moved part, reference, connectors and goal. A ``release``
-    acts on what its hand held last.
-    """
-    joins = _joins(doc)
-    groups = {sn["step"]: [set(a) for a in sn.get("assemblies", [])] for sn in doc.get("snaps", []) if sn.get("step")}
-    last_of_hand: dict = {}
-    out = []
-    for s in doc["steps"]:
-        g = s.get("goal") or {}
-        kind = g.get("type")
-        part = mate = conns = goal = None
-        if kind in ("reach", "take", "move", "place"):
-            part, goal = g.get("object"), _pose(g.get("pose"))
-        elif kind == "join":
-            part, mate, conns, goal = g["moved"], g["reference"], tuple(g["connectors"]), _pose(g.get("pose"))
-        elif kind == "align":
-            pair = list(g.get("objects", []))
-            j = next((j for j in joins if j["index"] > s["index"] and _joins_pair(j, pair, groups)), None)
-            if j is not None:
-                jg = j["goal"]
-                part, mate, conns, goal = jg["moved"], jg["reference"], tuple(jg["connectors"]), _pose(jg.get("pose"))
-            elif len(g.get("objects", [])) == 2:
-                mate, part = g["objects"]
-        elif kind == "release" or s["activity"] == "Release":
-            part = last_of_hand.get(s.get("hand"), last_of_hand.get(None))
-        else:
-            part = (s.get("objects") or [None])[0]
-        if part is not None:
-            last_of_hand[s.get("hand")] = part
-            last_of_hand[None] = part
-        out.append(Step(s["id"], s["activity"], part=part, mate=mate, connectors=conns, goal=goal,
-                        depends_on=tuple(s.get("depends_on", ())), kind=kind))
-    return _without_carries_into_joins(out)
-
-
-def _without_carries_into_joins(steps: list[Step]) -> list[Step]:
-    """Drop the carries of a part that its next step brings to its mate (an align or join that moves it).
-
-    A person carries a part towards the part it joins before the two-hand
-    activity starts; the one arm does that carry in its own way (the align's
-    pre-insert pose), so the person's carry poses are no goals for it. The
-    steps that depended on a dropped one depend on what it depended on.
-    """
-    drop: dict[str, tuple] = {}
-    for k, s in enumerate(steps):
-        if s.kind not in ("move", "place") or s.part is None:
-            continue
-        nxt = next((t for t in steps[k + 1:] if s.part in (t.part, t.mate) and t.kind not in ("move", "place")),
-                   None)
-        if nxt is not None and nxt.kind in ("align", "join") and nxt.part == s.part:
-            drop[s.id] = s.depends_on
-
-    def resolve(deps):
-        out: list[str] = []
-        for d in deps:
-            for e in (resolve(drop[d]) if d in drop else (d,)):
-                if e not in out:
-                    out.append(e)
-        return tuple(out)
-    return [dataclasses.replace(s, depends_on=resolve(s.depends_on)) for s in steps if s.id not in drop]
-
-
-def one_arm_order(steps: list[Step]) -> list[Step]:
-    """An order the dependencies allow that one arm can follow.
-
-    Of the steps that are ready, one that goes on with the part the arm
-    took last comes first (the one arm finishes with a part before it takes
-    another); otherwise the plan's own order.
-    """
-    steps = order(steps)
-    done, out, pending, current = set(), [], list(steps), None
-    while pending:
-        ready = [s for s in pending if all(d in done for d in s.depends_on)]
-        pick = next((s for s in ready if current and current in (s.part, s.mate)), ready[0])
-        if pick.kind == "take":
-            current = pick.part
-        elif pick.kind in ("move", "place", "release", "join"):
-            current = None
-        pending.remove(pick)
-        done.add(pick.id)
-        out.append(pick)
-    return out
-
-
 def _assembly_frames(doc, root: str) -> dict:
     """Each part joined (by the plan's joins) to ``root``: its pose in ``root``'s frame."""
     edges = {}
-    for j in _joins(doc):
+    for j in plan_joins(doc):
         g = j["goal"]
         if g.get("pose") is None:
             continue
-        p, q = _pose(g["pose"])
+        p, q = plan_pose(g["pose"])
         edges.setdefault(g["reference"], []).append((g["moved"], (np.asarray(p), np.asarray(q))))
         edges.setdefault(g["moved"], []).append((g["reference"], inverse(np.asarray(p), np.asarray(q))))
     out = {root: (np.zeros(3), np.array([0.0, 0, 0, 1]))}
@@ -218,11 +110,11 @@ def plan_targets(doc: dict, scene) -> dict:
     for s in doc["steps"]:
         g = s.get("goal") or {}
         if g.get("type") == "move" and g.get("pose") and g["object"] not in targets:
-            targets[g["object"]] = _rest(scene, g["object"], _pose(g["pose"]))
+            targets[g["object"]] = _rest(scene, g["object"], plan_pose(g["pose"]))
     for s in doc["steps"]:
         g = s.get("goal") or {}
         if g.get("type") == "place" and g.get("pose"):
-            base = _rest(scene, g["object"], _pose(g["pose"]))
+            base = _rest(scene, g["object"], plan_pose(g["pose"]))
             base = (base[0] + [0, 0, PLACE_DROP], base[1])
             for part, rel in _assembly_frames(doc, g["object"]).items():
                 targets[part] = compose(*base, *rel)
@@ -292,44 +184,70 @@ def check_plan(doc: dict, scene, rules) -> list[Step]:
     return steps
 
 
+def context(doc: dict, robot, scene, thresholds: dict) -> Context:
+    """What the robot knows as it starts to perform ``doc``: the scene's parts as specified, the
+    thresholds and each part's end pose on the table; nothing seen yet."""
+    return Context(robot, {p.id: p for p in scene.parts}, dict(thresholds), plan_targets(doc, scene))
+
+
+def run_call(ctx: Context, call: Call, time_scale: float = 1.0) -> CallResult:
+    """One primitive call: the primitive within its time limit, then its postcondition; a call that
+    fails is tried once more. The result names the reason of a failure (and the first try's)."""
+    prim, post = PRIMITIVES[call.primitive], POSTCONDITIONS[call.postcondition]
+    limit = call.time_limit * time_scale
+    reason, t_used, first = "", 0.0, ""
+    for attempt in (1, 2):
+        t0 = ctx.arm.sim_time
+        ok, reason = prim(ctx, call.step, limit)
+        t_used = ctx.arm.sim_time - t0
+        if ok and t_used > limit + 1e-6:
+            ok, reason = False, f"took {t_used:.2f} s, over its time limit of {limit:.1f} s"
+        if ok:
+            ok, why = post(ctx, call.step)
+            reason = "" if ok else f"postcondition {call.postcondition}: {why}"
+        if ok:
+            break
+        first = first or reason
+    if not ok and first and first != reason:
+        reason = f"{reason} (first try: {first})"
+    return CallResult(call.label, ok, reason, t_used, attempt)
+
+
+def call_line(i: int, n: int, res: CallResult) -> str:
+    """The line printed when the ``i``-th of ``n`` calls ends."""
+    return (f"[{i:>3}/{n}] {res.label:<52} {'ok' if res.ok else 'FAILED'}"
+            f"{' (retried)' if res.tries > 1 and res.ok else ''} {res.sim_time:5.2f} s"
+            f"{'  ' + res.reason if not res.ok else ''}")
+
+
 def perform(doc: dict, robot, scene, rules, thresholds: dict, *, out: Callable[[str], None] = print,
             time_scale: float = 1.0) -> tuple[list[CallResult], str | None]:
     """Run the plan's primitive calls with ``robot`` (arm, perception, joined pairs) only."""
     steps = one_arm_order(check_plan(doc, scene, rules))
     calls = expand(steps, rules)
-    ctx = Context(robot, {p.id: p for p in scene.parts}, dict(thresholds), plan_targets(doc, scene))
+    ctx = context(doc, robot, scene, thresholds)
     results: list[CallResult] = []
     n = len(calls)
     for i, call in enumerate(calls, 1):
-        prim, post = PRIMITIVES[call.primitive], POSTCONDITIONS[call.postcondition]
-        limit = call.time_limit * time_scale
-        reason, t_used, first = "", 0.0, ""
-        for attempt in (1, 2):
-            t0 = robot.arm.sim_time
-            ok, reason = prim(ctx, call.step, limit)
-            t_used = robot.arm.sim_time - t0
-            if ok and t_used > limit + 1e-6:
-                ok, reason = False, f"took {t_used:.2f} s, over its time limit of {limit:.1f} s"
-            if ok:
-                ok, why = post(ctx, call.step)
-                reason = "" if ok else f"postcondition {call.postcondition}: {why}"
-            if ok:
-                break
-            first = first or reason
-        if not ok and first and first != reason:
-            reason = f"{reason} (first try: {first})"
-        res = CallResult(call.label, ok, reason, t_used, attempt)
+        res = run_call(ctx, call, time_scale)
         results.append(res)
-        out(f"[{i:>3}/{n}] {call.label:<52} {'ok' if ok else 'FAILED'}"
-            f"{' (retried)' if attempt > 1 and ok else ''} {t_used:5.2f} s{'  ' + reason if not ok else ''}")
-        if not ok:
-            return results, f"{call.label}: {reason}"
+        out(call_line(i, n, res))
+        if not res.ok:
+            return results, f"{call.label}: {res.reason}"
     return results, None
 
 
 def execute(doc: dict, world, rules, *, out: Callable[[str], None] | None = None,
             recording=None) -> ExecutionReport:
     """Perform ``doc`` in ``world`` and judge the result against the demonstration's end state."""
+    return judged(perform, doc, world, rules, out=out, recording=recording)
+
+
+def judged(performer, doc: dict, world, rules, *, out: Callable[[str], None] | None = None,
+           recording=None) -> ExecutionReport:
+    """``performer`` (:func:`perform`, or one of its signature) performs ``doc`` with the world's robot
+    only; the world's end state is then judged against the demonstration's (``recording``'s, else the
+    plan's)."""
     def say(line):
         if out is None:
             print(line, flush=True)
@@ -337,7 +255,7 @@ def execute(doc: dict, world, rules, *, out: Callable[[str], None] | None = None
             out(line)
     t0 = time.perf_counter()
     sim0 = world.arm.sim_time
-    calls, failure = perform(doc, world.robot(), world.layout, rules, world.thr, out=say)
+    calls, failure = performer(doc, world.robot(), world.layout, rules, world.thr, out=say)
     wall = time.perf_counter() - t0
     person = person_end_state(doc, world.layout, recording)
     mine = world.end_state()
