@@ -20,6 +20,12 @@ One job a module:
 :mod:`.dot`, :mod:`.draw`, :mod:`.plan_json`
     Graphviz DOT text, a PNG picture (placed by :mod:`.layout`: hand
     lanes, rows that wrap), the plan as JSON for an executor;
+:mod:`.robot_steps`
+    a plan as the robot takes it: its steps, their primitive calls from
+    the rules' plan library, the order one arm follows;
+:mod:`.plan_tree`, :mod:`.bt_xml`
+    the plan as a behaviour tree (sequences and parallels from the
+    dependencies, one leaf a step), and that tree as BehaviorTree.CPP XML;
 :mod:`.formats`
     writing any of these to a file by its extension;
 :mod:`.demonstrations`
@@ -28,6 +34,7 @@ One job a module:
 The names below are the package's public interface.
 """
 from .build import TaskGraphError, build_task_graph, idle_activities, packaged_rules
+from .bt_xml import plan_bt_xml, task_graph_bt_xml
 from .consolidate import consolidate_segments
 from .demonstrations import plan_of_result, task_graph_from_results
 from .dot import step_label, task_graph_to_dot
@@ -37,6 +44,7 @@ from .merge import merge_task_graphs, step_key
 from .plan import build_plan, goal_frames, plan_warnings
 from .plan_json import PLAN_FORMAT, plan_json_text, plan_to_dict
 from .plan_merge import effect_key, merge_plans
+from .plan_tree import PlanTree, plan_tree
 from .poses import FramePoses, Pose, pose_spread, read_poses, relative_pose
 from .rdf import task_graph_rdf_text, task_graph_to_rdf
 from .reduce import transitive_reduction
@@ -47,4 +55,5 @@ __all__ = ["TaskGraphError", "build_task_graph", "idle_activities", "packaged_ru
            "FORMATS", "graphml_ready", "write_task_graph", "merge_task_graphs", "step_key",
            "build_plan", "goal_frames", "plan_warnings", "PLAN_FORMAT", "plan_json_text", "plan_to_dict",
            "effect_key", "merge_plans", "FramePoses", "Pose", "pose_spread", "read_poses", "relative_pose",
-           "task_graph_rdf_text", "task_graph_to_rdf", "transitive_reduction"]
+           "task_graph_rdf_text", "task_graph_to_rdf", "transitive_reduction", "plan_bt_xml", "task_graph_bt_xml",
+           "PlanTree", "plan_tree"]

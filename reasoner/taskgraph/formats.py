@@ -2,7 +2,8 @@
 
 ``.ttl`` and ``.nt`` (RDF, :mod:`.rdf`), ``.graphml`` (lists as JSON
 strings), ``.dot`` (:mod:`.dot`), ``.json`` (a plan for a robot executor,
-:mod:`.plan_json`) or ``.png`` (:mod:`.draw`).
+:mod:`.plan_json`), ``.xml`` (the plan as a BehaviorTree.CPP v4 behaviour
+tree, :mod:`.bt_xml`) or ``.png`` (:mod:`.draw`).
 """
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ import networkx as nx
 
 from ..atomic import atomic_path, atomic_write
 from ..rules import Rules
+from .bt_xml import task_graph_bt_xml
 from .build import TaskGraphError
 from .dot import task_graph_to_dot
 from .draw import draw_task_graph
@@ -39,7 +41,7 @@ def graphml_ready(G: nx.DiGraph) -> nx.DiGraph:
 
 
 #: Task graph formats by extension.
-FORMATS = (".ttl", ".nt", ".graphml", ".dot", ".json", ".png")
+FORMATS = (".ttl", ".nt", ".graphml", ".dot", ".json", ".xml", ".png")
 
 
 def write_task_graph(G: nx.DiGraph, path, rules: Rules | None = None) -> None:
@@ -47,15 +49,18 @@ def write_task_graph(G: nx.DiGraph, path, rules: Rules | None = None) -> None:
 
     ``.ttl`` and ``.nt`` (:func:`task_graph_rdf_text`), ``.graphml``
     (lists as JSON strings), ``.dot`` (:func:`task_graph_to_dot`), ``.json``
-    (:func:`~.plan_json.plan_json_text`) or ``.png`` (:func:`~.draw.draw_task_graph`: one lane per hand,
-    rows that wrap to fit a screen). The file
+    (:func:`~.plan_json.plan_json_text`), ``.xml`` (:func:`~.bt_xml.task_graph_bt_xml`: a
+    BehaviorTree.CPP v4 tree of the robot's primitive calls) or ``.png``
+    (:func:`~.draw.draw_task_graph`: one lane per hand, rows that wrap to fit a screen). The file
     appears whole or not at all (written under a temporary name, renamed).
-    ``rules`` give the pictures' colours (the packaged rules by default).
+    ``rules`` give the pictures' colours and the behaviour tree's plan library (the packaged rules
+    by default).
 
     Raises
     ------
     TaskGraphError
-        An extension of none of :data:`FORMATS` (nothing is written).
+        An extension of none of :data:`FORMATS`, or a plan the behaviour tree's plan library cannot
+        perform (nothing is written).
     """
     path = os.fspath(path)
     ext = os.path.splitext(path)[1].lower()
@@ -71,6 +76,8 @@ def write_task_graph(G: nx.DiGraph, path, rules: Rules | None = None) -> None:
         return
     if ext in (".ttl", ".nt"):
         text = task_graph_rdf_text(G, fmt=ext[1:])
+    elif ext == ".xml":
+        text = task_graph_bt_xml(G, rules)
     else:
         text = plan_json_text(G) if ext == ".json" else task_graph_to_dot(G)
     with atomic_write(path) as f:
