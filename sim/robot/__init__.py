@@ -6,5 +6,6 @@ motions), ``perception`` (a part's pose from depth and segmentation
 pixels), ``planner`` (plan steps to primitive calls) and ``check`` (the end
 state against the demonstration's) are pure; ``arm`` (moving the arm), ``camera``
 (rendering), ``world`` (the scene with the robot and the connector mechanism),
-``primitives`` and ``executor`` (performing a plan) are the PyBullet shells.
+``primitives``, ``executor`` and ``trees`` (performing a plan, the last as a
+py_trees behaviour tree) are the PyBullet shells.
 """

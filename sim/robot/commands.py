@@ -1,4 +1,7 @@
-"""``vrdemo execute``: the simulated UR5 performs a demonstrated plan (the main CLI calls ``register``)."""
+"""``vrdemo execute``: the simulated UR5 performs a demonstrated plan (the main CLI calls ``register``).
+
+``--behaviour-tree`` performs it as a py_trees behaviour tree (:mod:`.trees`), judged the same way.
+"""
 from __future__ import annotations
 
 import json
@@ -133,6 +136,9 @@ def cmd_execute(args) -> int:
         check_plan(doc, scene, rules)
     except (ExecuteError, SceneError, PlanError, VrdemoError) as e:
         return _fail(f"{args.plan}: {e}" if not str(e).startswith(str(args.plan)) else str(e))
+    perform = execute
+    if args.behaviour_tree:
+        from .trees import execute_tree as perform
     client = None
     if args.gui:
         import pybullet
@@ -146,7 +152,7 @@ def cmd_execute(args) -> int:
     if args.video:
         world.every(VIDEO_EVERY, lambda: frames.append(world.image(320, 240)))
     try:
-        report = execute(doc, world, rules, recording=recording)
+        report = perform(doc, world, rules, recording=recording)
         print(report.to_text(), flush=True)
         for path in _write_images(world, frames, args.snapshot, args.video):
             print(path)
@@ -171,6 +177,9 @@ def register(subparsers) -> None:
                     "or the packaged scene with the plan's parts)")
     p.add_argument("--seed", type=SEED, default=0, help="start perturbation: parts moved up to 3 cm, 15 degrees (0: none)")
     p.add_argument("--gui", action="store_true", help="show PyBullet's window")
+    p.add_argument("--behaviour-tree", action="store_true",
+                   help="perform the plan as a py_trees behaviour tree (the tree --taskgraph plan.xml writes "
+                        "for BehaviorTree.CPP), judged the same way")
     add_option(p, "--snapshot", metavar="PNG", allowed="a .png file in an existing folder", help="PNG of the end")
     add_option(p, "--video", metavar="GIF", allowed="a .gif file in an existing folder", help="animated GIF of the run")
     add_common(p, model=False, reading=False)
