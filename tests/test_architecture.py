@@ -24,8 +24,9 @@ def _lay_out(dest: Path) -> Path:
         target = dest.joinpath(*package.split("."))
         for src in (ROOT / folder).rglob("*.py"):
             rel = src.relative_to(ROOT / folder)
-            if package == "vrdemo" and len(rel.parts) > 1:
-                continue                     # vrdemo/ holds only the CLI's modules
+            if package == "vrdemo" and len(rel.parts) > 1 and \
+                    f"vrdemo.{rel.parts[0]}" not in config["tool"]["setuptools"]["packages"]:
+                continue                     # vrdemo/ holds the CLI's modules and the packages listed
             (target / rel).parent.mkdir(parents=True, exist_ok=True)
             shutil.copyfile(src, target / rel)
     return dest

@@ -180,6 +180,7 @@ STOP_EARLY = {
     "record": (["-o", "{nodir}/r.jsonl"], "does not exist"),
     "replay": (["{nodir}/r.jsonl", "--snapshot", "{nodir}/a.png"], "does not exist"),
     "execute": (["{nodir}/p.json", "--snapshot", "{nodir}/a.png"], "existing folder"),
+    "export": ([EX, "--rerun", "{nodir}/x.rrd"], "does not exist"),
 }
 VALUES = ["0", "-1", HUGE, "word", "nan", "1e400"]
 
@@ -304,6 +305,8 @@ BAD_RUNS = [
     "nosuchcommand", "train {ex}", "reason {ex} --quiet --verbose", "reason {ex} --nosuchoption",
     "reason {t}/notjson.jsonl", "tree {t}/empty.json", "tree {t}/broken.json", "reason {ex} --model {t}/folder.json",
     "reason {t}/truncated.jsonl",
+    "export {ex}", "export {ex} --rerun {t}/x.mcap", "import {t}/missing.bag -o {t}/r.jsonl --map {t}/missing.yaml",
+    "import {t}/file -o {t}/r.txt --map {t}/missing.yaml", "import {t}/file -o {t}/r.jsonl --map {t}/table.csv",
 ]
 
 #: Messages written by files outside the command line that still speak the code's words (each is a

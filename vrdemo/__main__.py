@@ -1,3 +1,6 @@
 import sys
+
 from .cli import main
-sys.exit(main())
+
+if __name__ == "__main__":          # not when a worker process (vrdemo.batch) imports it again
+    sys.exit(main())

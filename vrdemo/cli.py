@@ -17,16 +17,16 @@ import sys
 import time
 from pathlib import Path
 
-from vrdemo.options import (SEED, STDOUT, Integer, Parser, Progress, SubParser, UsageError, add_command,
-                            check_output, detail, expand_recordings, one_to_stdout, output_file, quiet,
-                            read_text, say, verbose, want_progress)
+from vrdemo.options import (SEED, STDOUT, Integer, Parser, Progress, ProgressLine, SubParser, UsageError,
+                            add_command, check_output, detail, expand_recordings, one_to_stdout, output_file,
+                            quiet, read_text, say, verbose, want_progress)
 from vrdemo.reasoner.errors import VrdemoError
 
 __all__ = ["main", "build_parser", "UsageError"]
 
 EXIT_OK, EXIT_DIFFER, EXIT_BAD_INPUT = 0, 1, 2
 #: What --taskgraph and taskgraph -o write (reasoner.taskgraph.FORMATS, not imported at start-up).
-TASKGRAPH_FORMATS = (".ttl", ".nt", ".graphml", ".dot", ".json", ".png")
+TASKGRAPH_FORMATS = (".ttl", ".nt", ".graphml", ".dot", ".json", ".xml", ".png")
 #: Modules the simulator's commands need that the reasoner does not, and how to get them.
 SIMULATOR_MODULES = {"pybullet": "pybullet", "pybullet_data": "pybullet", "pybullet_utils": "pybullet"}
 
@@ -98,8 +98,19 @@ REASON_OUTPUTS = (("--frames", "frames", (".csv",), ".csv"), ("--segments", "seg
 
 
 def cmd_reason(args) -> int:
+    paths = expand_recordings(args.recording) if args.recording else []
+    if args.out is not None and not paths and args.example:
+        paths = [str(example_path(args.example))]
+    if paths and (args.out is not None or len(paths) > 1):      # many, or their outputs in a folder
+        from vrdemo.batch import reason_many
+        return reason_many(args, paths, lambda: _model(args, extend=True), REASON_OUTPUTS)
+    args.recording = paths[0] if paths else None
     if args.recording is None and not args.example:
         raise UsageError("give a recording (or --example NAME for a built-in one)")
+    alone = [opt for opt, attr, _, _ in REASON_OUTPUTS if getattr(args, attr) == ""]
+    if alone:
+        raise UsageError(f"{alone[0]}: give a file name ({alone[0]} alone is for --out DIR, which names the "
+                         f"files after the recordings)")
     path = args.recording or example_path(args.example)
     for opt, attr, exts, text in REASON_OUTPUTS:
         check_output(getattr(args, attr), exts, opt, stdout=text is not None)
@@ -134,14 +145,21 @@ def cmd_evaluate(args) -> int:
     if args.png:
         check_output(str(Path(args.png).with_suffix(".png")), [".png"], "--png")
     model = _model(args, extend=True)
-    ev = evaluate_recordings(expand_recordings(args.recordings), lambda p: _reason_one(args, model, p),
-                             model.rules, on_result=lambda res: _report(args, res), tolerance=args.tolerance)
+    paths, status = expand_recordings(args.recordings), EXIT_OK
+    if len(paths) > 1:                            # in parallel (vrdemo.batch), scored in the order given
+        from vrdemo.batch import evaluate_many
+        ev, status = evaluate_many(args, paths, model)
+        if ev is None:
+            return status
+    else:
+        ev = evaluate_recordings(paths, lambda p: _reason_one(args, model, p), model.rules,
+                                 on_result=lambda res: _report(args, res), tolerance=args.tolerance)
     print(json.dumps(ev.report.to_dict(), indent=1) if args.json else ev.report.to_text())
     if args.png:
         from vrdemo.reasoner.plots import plot_evaluation
         conf, timeline = plot_evaluation(ev, args.png, model.rules)
         say(args, f"wrote {conf} and {timeline}")
-    return EXIT_OK
+    return status
 
 
 def cmd_train(args) -> int:
@@ -149,6 +167,7 @@ def cmd_train(args) -> int:
     started = time.perf_counter()
     from vrdemo.reasoner.tree import train_from_recordings, train_from_table
     rules = _rules(args)
+    status = EXIT_OK
     tables = [p for p in args.inputs if p.lower().endswith((".csv", ".arff", ".csv.gz", ".arff.gz"))]
     recs = [p for p in args.inputs if p not in tables]
     if tables:
@@ -158,6 +177,12 @@ def cmd_train(args) -> int:
             raise UsageError("give one table (CSV or ARFF)")
         result = train_from_table(tables[0], rules, algorithm=args.algorithm,
                                   class_column=args.class_column)
+    elif len(expand_recordings(recs)) > 1:        # each one's samples in parallel, learnt once
+        from vrdemo.batch import train_many
+        result, status = train_many(args, expand_recordings(recs), rules,
+                                    info={"recordings": [str(p) for p in recs]})
+        if result is None:
+            return status
     else:
         result = train_from_recordings(
             expand_recordings(recs), rules, algorithm=args.algorithm,
@@ -176,7 +201,7 @@ def cmd_train(args) -> int:
     if not tables:
         say(args, f"wrote {where} ({result.frames:,} frames, {args.algorithm})")
     detail(args, f"trained in {time.perf_counter() - started:.1f} s")
-    return EXIT_OK
+    return status
 
 
 def _need_c45(model, what):
@@ -267,11 +292,17 @@ def cmd_taskgraph(args) -> int:
     from vrdemo.reasoner.taskgraph import plan_warnings, task_graph_from_results, write_task_graph
     check_output(args.output, TASKGRAPH_FORMATS, "-o", stdout=True)
     model = _model(args, extend=True)
-    results = []
-    for path in expand_recordings(args.recordings):
-        res = _reason_one(args, model, path)
-        _report(args, res)
-        results.append(res)
+    results, paths, status = [], expand_recordings(args.recordings), EXIT_OK
+    if len(paths) > 1:                            # in parallel (vrdemo.batch), merged in the order given
+        from vrdemo.batch import taskgraph_many
+        results, status = taskgraph_many(args, paths, model)
+        if not results:
+            return status
+    else:
+        for path in paths:
+            res = _reason_one(args, model, path)
+            _report(args, res)
+            results.append(res)
     G = task_graph_from_results(results, model.rules)
     with output_file(args.output, ".json") as tmp:        # -: the plan's JSON on standard output
         write_task_graph(G, tmp, model.rules)
@@ -282,7 +313,7 @@ def cmd_taskgraph(args) -> int:
         say(args, summary)
     else:
         print(f"{summary} -> {args.output}")
-    return EXIT_OK
+    return status
 
 
 def cmd_demo(args) -> int:
@@ -313,11 +344,69 @@ def cmd_demo(args) -> int:
     return EXIT_OK if report.robot_succeeded else EXIT_DIFFER
 
 
+def cmd_import(args) -> int:
+    """A ROS bag as a recording (:mod:`vrdemo.interop.bags`); the map file names its frames and topics."""
+    if not args.output.endswith((".jsonl", ".jsonl.gz")):
+        raise UsageError(f"{args.output}: -o must end in .jsonl or .jsonl.gz")
+    check_output(args.output, [".jsonl", ".gz"], "-o")
+    from vrdemo.interop.bags import import_bag
+    from vrdemo.interop.rig import load_rig
+    rig = load_rig(args.map)
+    line = ProgressLine() if want_progress(args) else None
+    name = Path(args.bag).name
+    started = time.perf_counter()
+    try:
+        imported = import_bag(args.bag, rig, args.output,
+                              progress=(lambda n: line.show(f"{name}: {n:,} messages")) if line else None)
+    finally:
+        if line is not None:
+            line.done()
+    detail(args, f"{name}: read {imported.messages:,} messages, wrote {imported.frames:,} frames in "
+                 f"{time.perf_counter() - started:.1f} s")
+    print(f"{imported.frames:,} frames ({imported.duration:.2f} s at {rig.rate_hz:g} Hz, "
+          f"{len(rig.hands)} hand{'s' if len(rig.hands) > 1 else ''}, {len(rig.parts)} "
+          f"part{'' if len(rig.parts) == 1 else 's'}) -> {args.output}")
+    return EXIT_OK
+
+
+def cmd_export(args) -> int:
+    """A recording and what was recognised in it, for Rerun's viewer and Foxglove (:mod:`vrdemo.interop.export`)."""
+    if not (args.rerun or args.mcap):
+        raise UsageError("export: nothing to do; give --rerun OUT.rrd, --mcap OUT.mcap or both")
+    check_output(args.rerun, [".rrd"], "--rerun")
+    check_output(args.mcap, [".mcap"], "--mcap")
+    model = _model(args, extend=True)
+    res = _reason_one(args, model, args.recording)
+    _report(args, res)
+    from vrdemo.interop.export import timeline_of, write_mcap, write_rerun
+    from vrdemo.reasoner.taskgraph import plan_to_dict, plan_warnings, task_graph_from_results
+    G = task_graph_from_results([res], model.rules)
+    say(args, *plan_warnings(G))
+    timeline = timeline_of(args.recording, res, plan_to_dict(G), allow_truncated=args.allow_truncated,
+                           skip_bad_frames=args.skip_bad_frames)
+    with contextlib.ExitStack() as outputs:       # both files appear at the end, or neither
+        if args.rerun:
+            write_rerun(timeline, outputs.enter_context(output_file(args.rerun, ".rrd")))
+        if args.mcap:
+            write_mcap(timeline, outputs.enter_context(output_file(args.mcap, ".mcap")))
+    for out in (args.rerun, args.mcap):
+        if out:
+            print(out)
+    return EXIT_OK
+
+
 # ---------------------------------------------------------------------------
 
 DESCRIPTION = ("vrdemo: reason over assembly demonstrations recorded in VR (spec v1 recordings),\n"
                "evaluate, train and check the activity model, query task graphs, simulate people and a robot.")
 QUERY_HELP = "SPARQL query text, the name of a shipped query (ontology/queries/NAME.rq), or a .rq file"
+REASON_EPILOG = """\
+many recordings at once (on this machine's cores; --scheduler: on a Dask cluster):
+  vrdemo reason recordings/ --out labels/ --frames --segments
+  vrdemo reason 'data/*.jsonl.gz' --out plans/ --taskgraph .graphml --workers 4
+  each recording's files are written to --out, named after it; a line a recording
+  on standard output; a bad recording is said on its own line and the others go
+  on (exit status 3 when some failed)."""
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -338,34 +427,50 @@ def build_parser() -> argparse.ArgumentParser:
         ("--seed", dict(type=SEED, default=7, help="the person's seed")),
         ("--robot-seed", dict(type=SEED, default=1, help="the robot's table: parts moved up to 3 cm and "
                               "15 degrees from the person's (0: not moved)"))], reading=False)
-    add_command(sub, "reason", cmd_reason, "recognise the activities of a recording", [
-        ("recording", dict(nargs="?", allowed="a .jsonl or .jsonl.gz file",
-                           help="recording (.jsonl or .jsonl.gz, spec v1)")),
+    reason = add_command(sub, "reason", cmd_reason, "recognise the activities of a recording, or of many "
+                         "at once", [
+        ("recording", dict(nargs="*", metavar="RECORDING", allowed="a .jsonl or .jsonl.gz file; or several, "
+                           "folders of them, glob patterns",
+                           help="recording (.jsonl or .jsonl.gz, spec v1); several, a folder or a pattern: "
+                                "each is reasoned on the workers, its outputs written to --out")),
         ("--example", dict(metavar="NAME", allowed="a shipped example's name (sim/examples)",
                            help="use a built-in example recording instead")),
-        ("--frames", dict(metavar="CSV", allowed="a .csv file, or - (standard output)",
+        ("--out", dict(metavar="DIR", allowed="a folder (made if missing; its parent must exist)",
+                       help="write each recording's outputs to DIR, named after it (NAME.frames.csv, "
+                            "NAME.segments.json, NAME.facts.nt, NAME.taskgraph.json, NAME.timeline.png; NAME: "
+                            "its file name up to the first dot), for the output options given alone, or "
+                            "with another ending (--facts .ttl, --taskgraph .graphml)")),
+        ("--frames", dict(metavar="CSV", nargs="?", const="", allowed="a .csv file, or - (standard output); "
+                          "with --out: nothing",
                           help="write one row per frame (t,left,right,both,...)")),
-        ("--segments", dict(metavar="JSON", allowed="a .json file, or - (standard output)",
-                            help="write the segments")),
-        ("--facts", dict(metavar="TTL|NT", allowed="a .ttl or .nt file, or - (N-Triples on standard output)",
+        ("--segments", dict(metavar="JSON", nargs="?", const="", allowed="a .json file, or - (standard "
+                            "output); with --out: nothing", help="write the segments")),
+        ("--facts", dict(metavar="TTL|NT", nargs="?", const="", allowed="a .ttl or .nt file, or - (N-Triples "
+                         "on standard output); with --out: nothing, .nt or .ttl",
                          help="write per-frame attributes and segments as RDF")),
-        ("--taskgraph", dict(metavar="PATH", allowed="a .json .ttl .nt .graphml .dot or .png file, or - "
-                             "(the plan's JSON on standard output)",
-                             help="write the plan (.json .ttl .nt .graphml .dot .png)")),
-        ("--png", dict(metavar="PNG", allowed="a .png file", help="write a timeline picture"))])
+        ("--taskgraph", dict(metavar="PATH", nargs="?", const="", allowed="a .json .ttl .nt .graphml .dot .xml "
+                             "or .png file, or - (the plan's JSON on standard output); with --out: nothing, "
+                             "or one of these endings",
+                             help="write the plan (.json .ttl .nt .graphml .dot .xml .png; .xml: a "
+                                  "BehaviorTree.CPP v4 behaviour tree)")),
+        ("--png", dict(metavar="PNG", nargs="?", const="", allowed="a .png file; with --out: nothing",
+                       help="write a timeline picture"))], batch=True)
+    reason.epilog = REASON_EPILOG
     add_command(sub, "evaluate", cmd_evaluate, "compare recognised activities with a recording's truth", [
-        ("recordings", dict(nargs="+", allowed="recordings (.jsonl, .jsonl.gz) or folders of them",
-                            help="recordings or folders of them")),
+        ("recordings", dict(nargs="+", allowed="recordings (.jsonl, .jsonl.gz), folders of them, glob patterns",
+                            help="recordings, folders of them or glob patterns (several: reasoned on the "
+                                 "workers, scored together laid end to end in the order given)")),
         ("--json", dict(action="store_true", help="print the report as JSON")),
         ("--png", dict(metavar="PREFIX", allowed="a file name prefix in an existing folder",
                        help="write PREFIX_confusion.png and PREFIX_timeline.png")),
         ("--tolerance", dict(type=Integer(0, 90), default=0, metavar="FRAMES",
                              help="leave the frames within FRAMES of a change of the truth's label out of "
                                   "the frame scores (where a boundary depends on a threshold the recording "
-                                  "leaves to the reader; 0: score every frame)"))])
+                                  "leaves to the reader; 0: score every frame)"))], batch=True)
     add_command(sub, "train", cmd_train, "learn the activity model from labelled recordings or a table", [
-        ("inputs", dict(nargs="+", allowed="recordings or folders of them, or one .csv/.arff table",
-                        help="recordings with truth, or one CSV/ARFF table")),
+        ("inputs", dict(nargs="+", allowed="recordings, folders of them or glob patterns, or one .csv/.arff table",
+                        help="recordings with truth (several: each one's samples counted on the workers, "
+                             "learnt once), or one CSV/ARFF table")),
         (("-o", "--output"), dict(required=True, allowed="a .json file, or - (standard output)",
                                   help="model file to write (JSON)")),
         ("--algorithm", dict(choices=["c45", "cart"], default="c45",
@@ -375,7 +480,7 @@ def build_parser() -> argparse.ArgumentParser:
                          help="class column of a table (default: last)")),
         ("--learn-no-activity", dict(action=argparse.BooleanOptionalAction, default=True,
                                      help="count frames where both hands hold parts but truth names no "
-                                          "two-hand activity as samples of no activity"))], model=False)
+                                          "two-hand activity as samples of no activity"))], model=False, batch=True)
     add_command(sub, "tree", cmd_tree, "show or export the activity model's trees", [
         ("model", dict(nargs="*", metavar="[show] MODEL", allowed="a model file, after an optional word show",
                        help="model file (default: the packaged one); 'show' may come first")),
@@ -387,11 +492,13 @@ def build_parser() -> argparse.ArgumentParser:
                             help="exit 0 when at most N combinations disagree")),
         ("--json", dict(action="store_true", help="print the report as JSON"))], reading=False)
     add_command(sub, "taskgraph", cmd_taskgraph, "one plan from several demonstrations (merged)", [
-        ("recordings", dict(nargs="+", allowed="recordings (.jsonl, .jsonl.gz) or folders of them",
-                            help="recordings of the same task, or folders of them")),
-        (("-o", "--output"), dict(required=True, allowed="a .json .ttl .nt .graphml .dot or .png file, or - "
-                                  "(the plan's JSON on standard output)",
-                                  help="plan (.json .ttl .nt .graphml .dot .png)"))])
+        ("recordings", dict(nargs="+", allowed="recordings (.jsonl, .jsonl.gz), folders of them, glob patterns",
+                            help="recordings of the same task, folders of them or glob patterns (several: "
+                                 "reasoned on the workers, merged in the order given)")),
+        (("-o", "--output"), dict(required=True, allowed="a .json .ttl .nt .graphml .dot .xml or .png file, "
+                                  "or - (the plan's JSON on standard output)",
+                                  help="plan (.json .ttl .nt .graphml .dot .xml .png; .xml: a "
+                                       "BehaviorTree.CPP v4 behaviour tree)"))], batch=True)
     add_command(sub, "query", cmd_query, "SPARQL over a plan or facts (or a recording)", [
         ("source", dict(allowed="an RDF file (.ttl .nt .nq .trig .rdf .owl) or a recording",
                         help="RDF file (.ttl .nt) or a recording (reasoned on the fly)")),
@@ -402,6 +509,23 @@ def build_parser() -> argparse.ArgumentParser:
         ("--bind", dict(action="append", metavar="VAR=VALUE",
                         allowed="VAR=VALUE (an IRI, a prefixed name such as data:demo/step/3, or text); repeatable",
                         help="bind a query variable"))])
+    add_command(sub, "import", cmd_import, "a ROS bag (ROS 1, or ROS 2 in sqlite3 or MCAP storage) as a "
+                "recording, its frames and topics named by a map file (docs/interop.md)", [
+        ("bag", dict(metavar="BAG", allowed="a ROS 1 .bag file, a ROS 2 bag folder, or a ROS 2 bag's .mcap or "
+                     ".db3 file", help="the bag: poses from /tf, /tf_static and PoseStamped topics, grips from "
+                                       "JointState, Float32, Float64 or Bool topics")),
+        (("-o", "--output"), dict(required=True, allowed="a .jsonl or .jsonl.gz file",
+                                  help="the recording to write (format v1)")),
+        ("--map", dict(required=True, metavar="RIG.yaml", allowed="a map file (YAML, docs/interop.md)",
+                       help="which tf frames are the hands and the parts, which topics the grips, the table's "
+                            "frame, the rate and the gap allowed"))],
+                model=False, reading=False, rules=False, progress=True)
+    add_command(sub, "export", cmd_export, "a recording, its labels, segments and plan for Rerun's viewer "
+                "or Foxglove (docs/interop.md)", [
+        ("recording", dict(allowed="a .jsonl or .jsonl.gz file", help="recording (.jsonl or .jsonl.gz, spec v1)")),
+        ("--rerun", dict(metavar="OUT.rrd", allowed="a .rrd file", help="write a Rerun recording")),
+        ("--mcap", dict(metavar="OUT.mcap", allowed="a .mcap file",
+                        help="write an MCAP file with Foxglove's schemas"))])
     # the simulator's commands are listed even without pybullet: running one says what is missing (main)
     register(sub)
     register_robot(sub)

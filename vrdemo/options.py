@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import glob
 import math
 import os
 import shutil
@@ -20,9 +21,10 @@ from pathlib import Path
 from vrdemo.reasoner.errors import VrdemoError
 
 __all__ = ["UsageError", "HelpFormatter", "Parser", "SubParser", "add_command", "add_common", "add_option",
-           "Integer", "Number", "SEED", "MAX_SEED", "STDOUT", "Progress", "ProgressLine", "want_progress",
+           "Integer", "Number", "SchedulerAddress", "SEED", "MAX_SEED", "STDOUT", "Progress", "ProgressLine",
+           "want_progress", "add_batch",
            "quiet", "verbose", "say", "detail", "check_output", "one_to_stdout", "output_file",
-           "expand_recordings", "read_text", "allowed_values", "reference"]
+           "expand_recordings", "is_pattern", "RECORDING_ENDINGS", "read_text", "allowed_values", "reference"]
 
 #: The file name that means standard output, for outputs that are text.
 STDOUT = "-"
@@ -147,6 +149,30 @@ class Number:
 SEED = Integer(0, MAX_SEED)
 
 
+class SchedulerAddress:
+    """argparse ``type=``: a Dask scheduler's address, ``tcp://HOST:PORT`` (or ``tls://``), or a one-line refusal.
+
+    >>> SchedulerAddress()("tcp://10.0.0.5:8786")
+    'tcp://10.0.0.5:8786'
+    """
+
+    allowed = "a Dask scheduler's address, tcp://HOST:PORT"
+
+    def __call__(self, text) -> str:
+        s = str(text).strip()
+        scheme, _, rest = s.partition("://")
+        host, _, port = rest.rpartition(":")
+        host = host[1:-1] if host.startswith("[") and host.endswith("]") else host      # [IPv6]
+        if (scheme not in ("tcp", "tls") or not host or not port.isdigit() or not 0 < int(port) < 65536
+                or not all(c.isalnum() or c in ".-_:" for c in host)):
+            raise argparse.ArgumentTypeError(f"must be a Dask scheduler's address, tcp://HOST:PORT, "
+                                             f"got {_shown(text)}")
+        return s
+
+    def __repr__(self):
+        return self.allowed
+
+
 # --------------------------------------------------------------------------- options
 
 def add_option(p, *flags, allowed: str | None = None, **kw):
@@ -157,10 +183,22 @@ def add_option(p, *flags, allowed: str | None = None, **kw):
     return action
 
 
+def add_batch(p) -> None:
+    """``--workers`` and ``--scheduler``: the commands that run over many recordings at once (:mod:`vrdemo.batch`)."""
+    where = p.add_mutually_exclusive_group()
+    add_option(where, "--workers", type=Integer(1), metavar="N",
+               help="recordings done at once, each in a worker process of this machine (default: its "
+                    "cores; 1: one after another in this process)")
+    add_option(where, "--scheduler", type=SchedulerAddress(), metavar="ADDRESS",
+               help="run on the Dask cluster whose scheduler is at ADDRESS (default: DASK_SCHEDULER_ADDRESS "
+                    "when it is set and --workers is not given)")
+
+
 def add_common(p, model: bool = True, reading: bool = True, rules: bool = True,
-               progress: bool = False) -> None:
+               progress: bool = False, batch: bool = False) -> None:
     """The options commands share: ``--rules``; ``--model`` (``model``); the recording reader's
-    (``reading``); ``--progress`` (``reading`` or ``progress``); ``--quiet`` and ``--verbose`` (every command)."""
+    (``reading``); ``--workers`` and ``--scheduler`` (``batch``, :func:`add_batch`); ``--progress``
+    (``reading`` or ``progress``); ``--quiet`` and ``--verbose`` (every command)."""
     if rules:
         add_option(p, "--rules", action="append", metavar="DIR", allowed="a rules folder (YAML files); repeatable",
                    help="extra rules folder (YAML); may be repeated")
@@ -174,6 +212,8 @@ def add_common(p, model: bool = True, reading: bool = True, rules: bool = True,
                        help="skip frames that break the format (each counted in the report)")
         p.add_argument("--min-frames", type=Integer(1), default=1, metavar="N",
                        help="smoothing: merge segments shorter than N frames (1: none)")
+    if batch:
+        add_batch(p)
     if reading or progress:
         p.add_argument("--progress", action="store_true",
                        help="show progress even when not on a terminal (a line every few seconds)")
@@ -185,13 +225,15 @@ def add_common(p, model: bool = True, reading: bool = True, rules: bool = True,
 
 
 def add_command(sub, name: str, func, help: str, arguments=(), *, model: bool = True,
-                reading: bool = True):
+                reading: bool = True, batch: bool = False, rules: bool = True, progress: bool = False):
     """A subcommand from a table: ``arguments`` are ``(flags, keyword arguments)`` pairs
-    (``allowed``: what the option takes, in words, for docs/cli.md)."""
+    (``allowed``: what the option takes, in words, for docs/cli.md); ``batch``: it runs over many
+    recordings at once (``--workers``, ``--scheduler``); ``rules``, ``progress``: it takes
+    ``--rules``, ``--progress`` (:func:`add_common`)."""
     p = sub.add_parser(name, help=help, description=help[:1].upper() + help[1:] + ".")
     for flags, kw in arguments:
         add_option(p, *((flags,) if isinstance(flags, str) else flags), **kw)
-    add_common(p, model=model, reading=reading)
+    add_common(p, model=model, reading=reading, rules=rules, progress=progress, batch=batch)
     p.set_defaults(func=func)
     return p
 
@@ -238,6 +280,7 @@ class ProgressLine:
         self.every = every if every is not None else (0.5 if self.tty else 5.0)
         self.shown = False
         self.last = -math.inf
+        self.width = 0
 
     def show(self, text: str, final: bool = False) -> None:
         now = time.monotonic()
@@ -245,10 +288,18 @@ class ProgressLine:
             return
         self.last = now
         if self.tty:
-            print("\r" + text, end="", file=self.stream, flush=True)
+            print("\r" + text.ljust(self.width), end="", file=self.stream, flush=True)
+            self.width = len(text)
         else:
             print(text, file=self.stream, flush=True)
         self.shown = True
+
+    def clear(self) -> None:
+        """Blank the line (on a terminal), so that other lines can be printed; the next :meth:`show` redraws it."""
+        if self.shown and self.tty and self.width:
+            print("\r" + " " * self.width + "\r", end="", file=self.stream, flush=True)
+            self.width = 0
+            self.last = -math.inf
 
     def done(self) -> None:
         """End the line (on a terminal)."""
@@ -331,16 +382,46 @@ def output_file(path, ext: str):
         shutil.rmtree(folder, ignore_errors=True)
 
 
+#: The endings of recording files (what a folder or a pattern is searched for).
+RECORDING_ENDINGS = (".jsonl", ".jsonl.gz")
+
+
+def is_pattern(path) -> bool:
+    """Whether ``path`` is a glob pattern (``*``, ``?`` or ``[``) rather than a file that exists."""
+    return any(c in str(path) for c in "*?[") and not Path(path).exists()
+
+
+def _inside(folder: Path) -> list[str]:
+    return sorted(str(x) for x in folder.iterdir() if x.name.endswith(RECORDING_ENDINGS) and not x.is_dir())
+
+
 def expand_recordings(paths) -> list[str]:
-    """Recordings named, and the recordings inside folders named, in order."""
+    """Recordings named, the recordings inside folders named, and those a glob pattern matches
+    (``*``, ``?``, ``[...]``; ``**`` spans folders), in the order given; a folder's and a pattern's in
+    the order of their names.
+
+    A pattern is expanded here, so that it works when the shell has not (quoted, or on a shell that
+    does not expand): the files it matches that end in .jsonl or .jsonl.gz, and the recordings inside the
+    folders it matches.
+    """
     out = []
     for p in paths:
         pp = Path(p)
         if pp.is_dir():
-            inside = sorted(str(x) for x in pp.iterdir() if x.name.endswith((".jsonl", ".jsonl.gz")))
+            inside = _inside(pp)
             if not inside:
                 raise UsageError(f"{p}: folder holds no recordings (.jsonl or .jsonl.gz files)")
             out += inside
+        elif is_pattern(p):
+            matched = []
+            for m in sorted(glob.glob(str(p), recursive=True)):
+                if Path(m).is_dir():
+                    matched += _inside(Path(m))
+                elif m.endswith(RECORDING_ENDINGS):
+                    matched.append(m)
+            if not matched:
+                raise UsageError(f"{p}: no recording (.jsonl or .jsonl.gz file) matches this pattern")
+            out += matched
         else:
             out.append(p)
     if not out:
@@ -427,7 +508,15 @@ def reference(parser) -> str:
              "with `--progress` elsewhere (a line every few seconds, no carriage returns); no colour is "
              "ever written.",
              "- Exit status: 0 done, 1 the command ran and the answer is no (`check`: the classifiers "
-             "disagree; `execute`, `demo`: the robot did not build the assembly), 2 bad input.",
+             "disagree; `execute`, `demo`: the robot did not build the assembly), 2 bad input, 3 some "
+             "recordings of several failed and the others were done.",
+             "- `reason`, `evaluate`, `train` and `taskgraph` take recordings, folders of them and glob "
+             "patterns, and work on several at once: on this machine's cores (`--workers`), or on a Dask "
+             "cluster (`--scheduler`, or `DASK_SCHEDULER_ADDRESS`). What they write is the same whatever "
+             "the number of workers. Of several recordings, a bad one is said on its own line (`vrdemo: "
+             "error: ` and the file, line and field) and the others go on; a last line says how many "
+             "failed, and the exit status is 3 (2 when all failed). One recording fails as any input "
+             "does: one line, exit status 2, nothing written.",
              ""]
     for name, sub in _commands(parser).items():
         lines += [f"## vrdemo {name}", "", _cell(sub.description or ""), "",

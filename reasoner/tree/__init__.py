@@ -20,8 +20,8 @@ from .nodes import Attribute, Node, Path
 from .persist import default_model_path, load_model, load_tree, save_model, save_tree
 from .table import TableError, read_arff, read_csv, read_table
 from .training import (SampleSet, Training, TrainingError, definition_at, extend_model, governed,
-                       samples_from_recordings, train_from_recordings, train_from_table, train_model,
-                       unknown_codes)
+                       samples_from_recordings, train_from_recordings, train_from_samples, train_from_table,
+                       train_model, unknown_codes)
 
 __all__ = ["C45", "C45_FORMAT", "Attribute", "Node", "Path", "add_errs", "gain_ratio", "info_gain",
            "TRUE_VALUE", "BIT", "code_of", "values_of", "pattern_bits", "hand_code", "both_code", "frame_codes",
@@ -29,5 +29,5 @@ __all__ = ["C45", "C45_FORMAT", "Attribute", "Node", "Path", "add_errs", "gain_r
            "default_model_path", "load_model", "save_model", "load_tree", "save_tree",
            "TableError", "read_table", "read_csv", "read_arff",
            "SampleSet", "Training", "TrainingError", "samples_from_recordings",
-           "train_from_recordings", "train_from_table", "train_model", "governed", "definition_at",
+           "train_from_recordings", "train_from_samples", "train_from_table", "train_model", "governed", "definition_at",
            "extend_model", "unknown_codes"]

@@ -36,7 +36,7 @@ from .persist import save_model, save_tree
 from .table import read_table
 
 __all__ = ["SampleSet", "train_model", "Training", "TrainingError", "samples_from_recordings",
-           "train_from_recordings", "train_from_table", "governed", "definition_at", "extend_model",
+           "train_from_recordings", "train_from_samples", "train_from_table", "governed", "definition_at", "extend_model",
            "unknown_codes"]
 
 
@@ -81,6 +81,13 @@ class SampleSet:
                 self.counts[scope][(code_of(scope, values), act)] += weight
             for code in unknown_codes(scope, rules):
                 self.counts[scope][(code, NO_ACTIVITY)] += weight
+
+    def update(self, other: "SampleSet") -> "SampleSet":
+        """Add ``other``'s counts to these (the samples of several recordings counted apart, then
+        together: what is learnt from them does not depend on the order they are added in)."""
+        for scope, counts in other.counts.items():
+            self.counts.setdefault(scope, Counter()).update(counts)
+        return self
 
     def total(self, scope: str) -> float:
         """The total weight of a scope's samples."""
@@ -263,8 +270,19 @@ def train_from_recordings(paths: Sequence, rules: Rules, *, algorithm: str = "c4
     samples, frames = samples_from_recordings(paths, rules, no_activity=no_activity,
                                               allow_truncated=allow_truncated,
                                               skip_bad_frames=skip_bad_frames)
-    new = sorted(samples.activities() - set(rules.activity_names()) - {NO_ACTIVITY})
     info = dict(info) if info is not None else {"recordings": [str(p) for p in paths]}
+    return train_from_samples(samples, frames, rules, algorithm=algorithm, info=info)
+
+
+def train_from_samples(samples: SampleSet, frames: int, rules: Rules, *, algorithm: str = "c45",
+                       info: dict | None = None) -> Training:
+    """Learn the activity model from samples already counted (:func:`samples_from_recordings`, or
+    several recordings' samples counted apart and added with :meth:`SampleSet.update`).
+
+    ``info`` is kept in the model, with the number of frames read.
+    """
+    new = sorted(samples.activities() - set(rules.activity_names()) - {NO_ACTIVITY})
+    info = dict(info or {})
     info["frames"] = frames
     model = train_model(rules, samples, algorithm=algorithm, info=info)
     return Training(model, frames, tuple(new))
