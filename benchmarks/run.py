@@ -2,7 +2,7 @@
 
     python benchmarks/run.py [--quick] [--only NAME[,NAME...]] [--seed N]
 
-NAME: streaming, tree, reason, facts, batch, sparql, crosscheck, sim, robot, camera, execute, import. Each benchmark
+NAME: streaming, tree, reason, facts, batch, sparql, store, crosscheck, sim, robot, camera, execute, import. Each benchmark
 prints its table (measured figure, target, ratio against a baseline measured
 in the same run); a summary of every target with PASS/FAIL comes last.
 """
@@ -23,7 +23,7 @@ import common as C  # noqa: E402
 RUNNERS = {"streaming": ("bench_streaming", "run"), "tree": ("bench_tree", "run"),
            "reason": ("bench_reason", "run"), "facts": ("bench_reason", "run_facts"),
            "batch": ("bench_batch", "run"),
-           "sparql": ("bench_sparql", "run"), "crosscheck": ("bench_crosscheck", "run"),
+           "sparql": ("bench_sparql", "run"), "store": ("bench_store", "run"), "crosscheck": ("bench_crosscheck", "run"),
            "sim": ("bench_sim", "run"), "robot": ("bench_robot", "run"), "camera": ("bench_camera", "run"),
            "execute": ("bench_execute", "run"), "import": ("bench_import", "run")}
 ORDER = list(RUNNERS)

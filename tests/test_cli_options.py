@@ -176,6 +176,7 @@ STOP_EARLY = {
     "train": ([EX, "-o", "{nodir}/m.json"], "does not exist"),
     "taskgraph": ([EX, "-o", "{nodir}/t.json"], "does not exist"),
     "query": (["{nodir}/g.ttl", "SELECT * {}"], "no such file"),
+    "store": ([EX, "--store", "{file}"], "is a file"),
     "check": (["--model", "{nodir}/m.json"], "no such model file"),
     "record": (["-o", "{nodir}/r.jsonl"], "does not exist"),
     "replay": (["{nodir}/r.jsonl", "--snapshot", "{nodir}/a.png"], "does not exist"),
@@ -307,6 +308,14 @@ BAD_RUNS = [
     "reason {t}/truncated.jsonl",
     "export {ex}", "export {ex} --rerun {t}/x.mcap", "import {t}/missing.bag -o {t}/r.jsonl --map {t}/missing.yaml",
     "import {t}/file -o {t}/r.txt --map {t}/missing.yaml", "import {t}/file -o {t}/r.jsonl --map {t}/table.csv",
+    "store {t}/bad.ttl --store {t}/s", "store {t}/missing.ttl --store {t}/s", "store {t}/folder.ttl --store {t}/s",
+    "store {t}/v7.json --store {t}/s", "store {t}/table.csv --store {t}/s", "store {t}/empty.jsonl --store {t}/s",
+    "store {ex} --store {t}/file", "store {ex} --store {t}/nodir/s", "store {ex}",
+    "store {ex} --store {t}/s --endpoint http://127.0.0.1:9", "store {ex} --endpoint http://me:pw@127.0.0.1:9",
+    "store {ex} --endpoint ftp://127.0.0.1:9", "store {ex} --store {t}/s --query-path q",
+    "query --store {t}/s connectors_joined", "query --store {t}/file connectors_joined",
+    "query --store {t}/s {t}/bad.ttl connectors_joined", "query {t}/missing.ttl tasks --graph x",
+    "query --endpoint ftp://127.0.0.1:9 connectors_joined", "query",
 ]
 
 #: Messages written by files outside the command line that still speak the code's words (each is a

@@ -37,7 +37,8 @@ def step(i):
 
 
 def test_every_query_is_shipped():
-    assert shipped_queries() == ["connectors_joined", "join_goals", "objects_in_order_taken", "steps_before_pin_in_hole",
+    assert shipped_queries() == ["connectors_joined", "join_durations", "join_goal_spread", "join_goals", "join_orders",
+                                 "joins_per_demonstration", "objects_in_order_taken", "steps_before_pin_in_hole",
                                  "steps_depending_on", "time_per_activity"]
 
 

@@ -258,20 +258,62 @@ def cmd_check(args) -> int:
     return EXIT_OK if result.ok else EXIT_DIFFER
 
 
-def cmd_query(args) -> int:
-    from vrdemo.reasoner.knowledge.sparql import run_query, shipped_query
+def _open_store(args, *, writing: bool):
+    """The store ``--store DIR`` or ``--endpoint URL`` names (``None``: neither); ``writing``: checked,
+    not yet opened (:func:`cmd_store` opens it once its sources are read)."""
+    from vrdemo.reasoner.knowledge.store import EndpointStore, LocalStore, check_store_folder
+    if args.store is not None and args.endpoint is not None:
+        raise UsageError("give --store DIR or --endpoint URL, not both")
+    if args.endpoint is not None:
+        paths = {k: v for k, v in (("query_path", args.query_path), ("store_path", getattr(args, "store_path", None)))
+                 if v is not None}
+        return EndpointStore(args.endpoint, **paths)
+    if args.query_path is not None or getattr(args, "store_path", None) is not None:
+        raise UsageError("--query-path and --store-path are a SPARQL endpoint's; give them with --endpoint URL")
+    if args.store is None:
+        return None
+    if writing:
+        check_store_folder(args.store)
+        return args.store
+    return LocalStore.open_read_only(args.store)
+
+
+def _query_text(args, query) -> str:
     if args.query_file:
-        query = read_text(args.query_file)
-    elif args.query is not None and args.query.endswith(".rq"):
-        query = read_text(args.query)
-    elif args.query is not None:
-        query = args.query
+        return read_text(args.query_file)
+    if query is not None and query.endswith(".rq"):
+        return read_text(query)
+    if query is not None:
         if re.fullmatch(r"[A-Za-z0-9_\-]+", query.strip()):     # one word: a shipped query's name
-            query = shipped_query(query.strip())
+            from vrdemo.reasoner.knowledge.sparql import shipped_query
+            return shipped_query(query.strip())
+        return query
+    raise UsageError("give a query, a shipped query's name, or --query-file")
+
+
+def cmd_query(args) -> int:
+    from vrdemo.reasoner.knowledge.sparql import run_query
+    store = _open_store(args, writing=False)
+    if store is not None:                         # the store is the source: the one word given is the query
+        if args.query is not None:
+            raise UsageError(f"{args.source}: with --store or --endpoint give only the query (the store is "
+                             f"what it runs over)")
+        source, query = store, _query_text(args, args.source)
+    elif args.source is None:
+        raise UsageError("give an RDF file or a recording to query, or --store DIR or --endpoint URL")
     else:
-        raise UsageError("give a query, a shipped query's name, or --query-file")
-    source = args.source
-    if source.endswith((".jsonl", ".jsonl.gz")):
+        if args.graph is not None:
+            raise UsageError(f"--graph {args.graph}: a demonstration of a store; give --store DIR or --endpoint URL")
+        source, query = args.source, _query_text(args, args.query)
+    graph = None
+    if store is not None and args.graph is not None:
+        from vrdemo.reasoner.knowledge.store import graph_iri
+        stored = store.demonstrations()
+        if args.graph not in stored:
+            shown = ", ".join(stored[:5]) + (", ..." if len(stored) > 5 else "") if stored else "none"
+            raise UsageError(f"--graph {args.graph}: no such demonstration in {store.where} (stored: {shown})")
+        graph = graph_iri(args.graph)
+    if isinstance(source, str) and source.endswith((".jsonl", ".jsonl.gz")):
         from vrdemo.reasoner.taskgraph import task_graph_from_results
         model = _model(args, extend=True)
         source = task_graph_from_results([_reason_one(args, model, source)], model.rules)
@@ -282,8 +324,55 @@ def cmd_query(args) -> int:
             raise UsageError(f"--bind {bad[0]}: write VAR=VALUE (e.g. --bind step=data:demo/step/3)")
         bindings = dict(b.split("=", 1) for b in args.bind)
     started = time.perf_counter()
-    print(run_query(source, query, fmt=args.format, bindings=bindings), end="")
+    try:
+        print(run_query(source, query, fmt=args.format, bindings=bindings, graph=graph), end="")
+    finally:
+        if store is not None:
+            store.close()
     detail(args, f"query ran in {time.perf_counter() - started:.2f} s")
+    return EXIT_OK
+
+
+#: What vrdemo store reads besides recordings (reasoner.knowledge.store.RDF_FORMATS, not imported at start-up).
+STORE_RDF = (".ttl", ".nt", ".n3", ".rdf", ".owl", ".jsonld")
+
+
+def cmd_store(args) -> int:
+    """Facts, plans and recordings into a store: one named graph a demonstration, replaced when stored again."""
+    from vrdemo.options import RECORDING_ENDINGS, expand_inputs
+    from vrdemo.reasoner.knowledge.store import (LocalStore, RdfSource, gather_sources, graph_iri,
+                                                 read_rdf_source, store_demonstrations)
+    target = _open_store(args, writing=True)
+    if target is None:
+        raise UsageError("give where to store: --store DIR (an on-disk store, made if missing) or "
+                         "--endpoint URL (a SPARQL server)")
+    if not isinstance(target, str):
+        target.ping()                             # down or refusing: said before any work
+    paths = list(dict.fromkeys(expand_inputs(args.sources, STORE_RDF + RECORDING_ENDINGS,
+                                             f"RDF file ({', '.join(STORE_RDF)}) or recording (.jsonl, .jsonl.gz)",
+                                             "RDF files or recordings")))   # a file named twice is read once
+    model = None
+    sources = []
+    for path in paths:
+        if path.lower().endswith(RECORDING_ENDINGS):          # reasoned here: its plan is stored
+            from vrdemo.reasoner.taskgraph import task_graph_from_results, task_graph_rdf_text
+            model = model or _model(args, extend=True)
+            res = _reason_one(args, model, path)
+            _report(args, res)
+            G = task_graph_from_results([res], model.rules)
+            src = RdfSource(G.graph["rec_id"], frozenset({"plan"}), task_graph_rdf_text(G, fmt="nt").encode())
+        else:
+            src = read_rdf_source(path)
+        sources.append((path, src))
+    graphs = gather_sources(sources)               # every source read and checked before anything is written
+    with (target if not isinstance(target, str) else LocalStore(target)) as store:
+        done, held = store_demonstrations(store, graphs)
+    for d in done:
+        print(f"{d.demonstration} -> {graph_iri(d.demonstration)} ({', '.join(d.sources)}"
+              f"{'; replaced' if d.replaced else ''})")
+    replaced = sum(d.replaced for d in done)
+    say(args, f"stored {len(done)} demonstration(s) in {store.where}"
+              f"{f' ({replaced} replaced)' if replaced else ''}; it holds {held}")
     return EXIT_OK
 
 
@@ -499,16 +588,52 @@ def build_parser() -> argparse.ArgumentParser:
                                   "or - (the plan's JSON on standard output)",
                                   help="plan (.json .ttl .nt .graphml .dot .xml .png; .xml: a "
                                        "BehaviorTree.CPP v4 behaviour tree)"))], batch=True)
-    add_command(sub, "query", cmd_query, "SPARQL over a plan or facts (or a recording)", [
-        ("source", dict(allowed="an RDF file (.ttl .nt .nq .trig .rdf .owl) or a recording",
-                        help="RDF file (.ttl .nt) or a recording (reasoned on the fly)")),
+    store_where = [
+        ("--store", dict(metavar="DIR", allowed="a store folder (what vrdemo store makes)",
+                         help="the on-disk RDF store (Oxigraph) that vrdemo store filled (docs/store.md)")),
+        ("--endpoint", dict(metavar="URL", allowed="a SPARQL server's http:// or https:// address, without "
+                            "credentials (VRDEMO_ENDPOINT_USER and VRDEMO_ENDPOINT_PASSWORD, "
+                            "VRDEMO_ENDPOINT_TOKEN, or ~/.netrc give them)",
+                            help="a SPARQL 1.1 server instead of --store (e.g. oxigraph serve's "
+                                 "http://127.0.0.1:7878)")),
+        ("--query-path", dict(metavar="PATH", allowed="a path under the endpoint, or a URL",
+                              help="where the endpoint answers SPARQL queries (default: query, as "
+                                   "oxigraph serve)"))]
+    add_command(sub, "query", cmd_query, "SPARQL over a plan or facts (or a recording), or over every "
+                "demonstration in a store", [
+        ("source", dict(nargs="?", allowed="an RDF file (.ttl .nt .nq .trig .rdf .owl) or a recording; with "
+                        "--store or --endpoint: the query",
+                        help="RDF file (.ttl .nt) or a recording (reasoned on the fly); with --store or "
+                             "--endpoint, the query instead")),
         ("query", dict(nargs="?", allowed="query text, a shipped query's name, or a .rq file", help=QUERY_HELP)),
         ("--query-file", dict(metavar="RQ", allowed="a file of SPARQL text", help="read the query from a file")),
         ("--format", dict(choices=["table", "csv", "json"], default="table",
                           help="table: aligned columns, prefixed names; csv or json: SPARQL results")),
         ("--bind", dict(action="append", metavar="VAR=VALUE",
                         allowed="VAR=VALUE (an IRI, a prefixed name such as data:demo/step/3, or text); repeatable",
-                        help="bind a query variable"))])
+                        help="bind a query variable")),
+        *store_where,
+        ("--graph", dict(metavar="ID", allowed="a stored demonstration's name (as vrdemo store printed it)",
+                         help="with --store or --endpoint: query this demonstration's graph alone "
+                              "(default: every demonstration stored)"))])
+    add_command(sub, "store", cmd_store, "put demonstrations' plans and facts into an RDF store, one named "
+                "graph each, for vrdemo query to run over all of them", [
+        ("sources", dict(nargs="+", metavar="SOURCE",
+                         allowed="RDF files (.ttl .nt .n3 .rdf .owl .jsonld: a plan or facts), recordings "
+                                 "(.jsonl, .jsonl.gz), folders of them, glob patterns",
+                         help="a plan (vrdemo reason --taskgraph plan.ttl), facts (--facts), or a recording "
+                              "(reasoned here, its plan stored); the demonstration is the one the file names, "
+                              "a recording's its file name up to the first dot; stored again, its graph is "
+                              "replaced")),
+        ("--store", dict(metavar="DIR", allowed="a folder (made if missing; its parent must exist): empty, or a "
+                         "store vrdemo store made",
+                         help="the on-disk RDF store (Oxigraph, embedded: nothing to start) to put them in "
+                              "(docs/store.md)")),
+        store_where[1],
+        ("--store-path", dict(metavar="PATH", allowed="a path under the endpoint, or a URL",
+                              help="where the endpoint takes graphs (SPARQL 1.1 Graph Store Protocol; default: "
+                                   "store, as oxigraph serve)")),
+        store_where[2]])
     add_command(sub, "import", cmd_import, "a ROS bag (ROS 1, or ROS 2 in sqlite3 or MCAP storage) as a "
                 "recording, its frames and topics named by a map file (docs/interop.md)", [
         ("bag", dict(metavar="BAG", allowed="a ROS 1 .bag file, a ROS 2 bag folder, or a ROS 2 bag's .mcap or "

@@ -24,7 +24,7 @@ __all__ = ["UsageError", "HelpFormatter", "Parser", "SubParser", "add_command", 
            "Integer", "Number", "SchedulerAddress", "SEED", "MAX_SEED", "STDOUT", "Progress", "ProgressLine",
            "want_progress", "add_batch",
            "quiet", "verbose", "say", "detail", "check_output", "one_to_stdout", "output_file",
-           "expand_recordings", "is_pattern", "RECORDING_ENDINGS", "read_text", "allowed_values", "reference"]
+           "expand_recordings", "expand_inputs", "is_pattern", "RECORDING_ENDINGS", "read_text", "allowed_values", "reference"]
 
 #: The file name that means standard output, for outputs that are text.
 STDOUT = "-"
@@ -391,10 +391,6 @@ def is_pattern(path) -> bool:
     return any(c in str(path) for c in "*?[") and not Path(path).exists()
 
 
-def _inside(folder: Path) -> list[str]:
-    return sorted(str(x) for x in folder.iterdir() if x.name.endswith(RECORDING_ENDINGS) and not x.is_dir())
-
-
 def expand_recordings(paths) -> list[str]:
     """Recordings named, the recordings inside folders named, and those a glob pattern matches
     (``*``, ``?``, ``[...]``; ``**`` spans folders), in the order given; a folder's and a pattern's in
@@ -404,28 +400,38 @@ def expand_recordings(paths) -> list[str]:
     does not expand): the files it matches that end in .jsonl or .jsonl.gz, and the recordings inside the
     folders it matches.
     """
+    return expand_inputs(paths, RECORDING_ENDINGS, "recording (.jsonl or .jsonl.gz file)",
+                         "recordings (.jsonl or .jsonl.gz files)")
+
+
+def expand_inputs(paths, endings, one: str, many: str) -> list[str]:
+    """:func:`expand_recordings` for files of other ``endings`` (``one`` and ``many`` name them in
+    messages): the files named, those inside the folders named or matched, and those matched."""
+    def inside(folder: Path) -> list[str]:
+        return sorted(str(f) for f in folder.iterdir() if f.is_file() and f.name.lower().endswith(endings))
+
     out = []
     for p in paths:
         pp = Path(p)
         if pp.is_dir():
-            inside = _inside(pp)
-            if not inside:
-                raise UsageError(f"{p}: folder holds no recordings (.jsonl or .jsonl.gz files)")
-            out += inside
+            found = inside(pp)
+            if not found:
+                raise UsageError(f"{p}: folder holds no {many}")
+            out += found
         elif is_pattern(p):
             matched = []
             for m in sorted(glob.glob(str(p), recursive=True)):
                 if Path(m).is_dir():
-                    matched += _inside(Path(m))
-                elif m.endswith(RECORDING_ENDINGS):
+                    matched += inside(Path(m))
+                elif m.lower().endswith(endings):
                     matched.append(m)
             if not matched:
-                raise UsageError(f"{p}: no recording (.jsonl or .jsonl.gz file) matches this pattern")
+                raise UsageError(f"{p}: no {one} matches this pattern")
             out += matched
         else:
             out.append(p)
     if not out:
-        raise UsageError("no recordings given")
+        raise UsageError(f"no {many} given")
     return out
 
 

@@ -1,4 +1,4 @@
-"""Read-only SPARQL over facts and task graphs, with pyoxigraph as the engine.
+"""Read-only SPARQL over facts, task graphs and stores of them, with pyoxigraph as the engine.
 
 rdflib evaluates property paths recursively (a ``vr:next+`` over a chain of
 about a thousand steps fails with RecursionError) and is 10 to 30 times
@@ -17,6 +17,13 @@ A query with a placeholder (``steps_depending_on.rq`` uses ``?step``) says so
 in a ``# requires: ?step`` comment and is refused unbound; the caller binds it
 with ``bindings={"step": "data:demo/step/7"}``, which opens the query's
 pattern with a ``VALUES`` block (:func:`with_values`).
+
+A query runs over one source (a file, a graph, a task graph) or over a
+store of many demonstrations (:mod:`.store`: an on-disk Oxigraph store or a
+SPARQL server), where it sees the union of every demonstration's graph, or
+one of them. This module stands on the store and the vocabulary alone: an
+object of another layer (a task graph) is queried as the N-Triples its layer
+registered for it (:mod:`.rdf_sources`).
 """
 from __future__ import annotations
 
@@ -28,7 +35,9 @@ from typing import Mapping
 import pyoxigraph as ox
 
 from .namespace import BASE, DATA
+from .rdf_sources import ntriples_of
 from .results_table import Shortener, tsv_table
+from .store import RdfStore
 from ..errors import VrdemoError
 
 __all__ = ["QueryError", "DEFAULT_PREFIXES", "run_query", "load_store", "check_query",
@@ -141,15 +150,16 @@ _FORMATS = {".ttl": ox.RdfFormat.TURTLE, ".nt": ox.RdfFormat.N_TRIPLES, ".nq": o
             ".owl": ox.RdfFormat.RDF_XML, ".xml": ox.RdfFormat.RDF_XML, ".jsonld": ox.RdfFormat.JSON_LD}
 
 
-def load_store(source) -> ox.Store:
+def load_store(source) -> ox.Store | RdfStore:
     """An in-memory pyoxigraph Store holding ``source``.
 
     ``source`` is a path (``.ttl``, ``.nt``, ``.nq``, ``.trig``, ``.rdf``,
-    ``.owl``), an rdflib Graph, a task graph (the :class:`networkx.DiGraph`
-    of :func:`~vrdemo.reasoner.taskgraph.build_task_graph`), or a Store
+    ``.owl``), an rdflib Graph, an object whose layer registered its RDF
+    with :func:`~.rdf_sources.register_rdf_writer` (a plan's
+    :class:`networkx.DiGraph`), or a Store or an :class:`~.store.RdfStore`
     (returned as it is).
     """
-    if isinstance(source, ox.Store):
+    if isinstance(source, (ox.Store, RdfStore)):
         return source
     store = ox.Store()
     if isinstance(source, (str, os.PathLike)):
@@ -165,11 +175,10 @@ def load_store(source) -> ox.Store:
             first = str(e).splitlines()[0] if str(e) else type(e).__name__
             raise QueryError(f"{path}: not RDF ({fmt.name}): {first}") from None
         return store
-    import networkx as nx
     from rdflib import Graph
-    if isinstance(source, nx.DiGraph):
-        from ..taskgraph import task_graph_rdf_text
-        store.bulk_load(task_graph_rdf_text(source, fmt="nt").encode("utf-8"), format=ox.RdfFormat.N_TRIPLES)
+    text = ntriples_of(source)
+    if text is not None:
+        store.bulk_load(text.encode("utf-8"), format=ox.RdfFormat.N_TRIPLES)
         return store
     if isinstance(source, Graph):
         # rdflib writes in hash order; sorted lines keep each subject's triples
@@ -179,7 +188,7 @@ def load_store(source) -> ox.Store:
         store.bulk_load(b"\n".join(lines) + b"\n", format=ox.RdfFormat.N_TRIPLES)
         return store
     raise QueryError(f"cannot query a {type(source).__name__}: give an RDF file, an rdflib Graph, "
-                     "a task graph or a Store")
+                     "a task graph, a Store or an RdfStore")
 
 
 # --------------------------------------------------------------------------- terms
@@ -233,13 +242,17 @@ def _to_term(value, prefixes):
 
 # --------------------------------------------------------------------------- run
 
-def run_query(source, query: str, fmt: str = "table", bindings: Mapping[str, object] | None = None) -> str:
+def run_query(source, query: str, fmt: str = "table", bindings: Mapping[str, object] | None = None,
+              graph: str | None = None) -> str:
     """Run a read-only SPARQL query and return its answer as text.
 
     Parameters
     ----------
-    source : str, os.PathLike, rdflib.Graph or pyoxigraph.Store
-        An RDF file (by extension), a graph or a store.
+    source : str, os.PathLike, rdflib.Graph, pyoxigraph.Store or RdfStore
+        An RDF file (by extension), a graph, a store, or a store of
+        demonstrations (:class:`~.store.LocalStore`,
+        :class:`~.store.EndpointStore`), queried over the union of its
+        graphs: every demonstration stored.
     query : str
         SPARQL 1.1 query; the default prefixes need no declaration.
     fmt : {"table", "csv", "json"}
@@ -250,6 +263,9 @@ def run_query(source, query: str, fmt: str = "table", bindings: Mapping[str, obj
         runs: an rdflib term, ``"<iri>"``, a full ``http(s)://`` IRI, a
         prefixed name (``"data:demo/step/3"``), an int, float or bool, or a
         plain string (a literal).
+    graph : str, optional
+        With a store of demonstrations: the IRI of the one graph to query
+        (:func:`~.store.graph_iri` of a demonstration) instead of the union.
 
     Returns
     -------
@@ -280,13 +296,18 @@ def run_query(source, query: str, fmt: str = "table", bindings: Mapping[str, obj
             raise QueryError(f"this query needs ?{var} bound: give --bind {var}=IRI "
                              f"(e.g. --bind {var}=data:demo/step/3)")
     store = load_store(source)
+    if graph is not None and not isinstance(store, RdfStore):
+        raise QueryError("a graph to query is given only with a store of demonstrations")
     defaults = {p: ns for p, ns in DEFAULT_PREFIXES.items() if p not in declared}
     prefixes = {**DEFAULT_PREFIXES, **declared}
     text = query
     if bindings:
         text = with_values(query, {k.lstrip("?$"): _to_term(v, prefixes) for k, v in bindings.items()})
     try:
-        result = store.query(text, prefixes=defaults)
+        if isinstance(store, RdfStore):
+            result = store.query(text, prefixes=defaults, graph=graph)
+        else:
+            result = store.query(text, prefixes=defaults)
     except SyntaxError as e:
         if text is not query:
             try:            # report the position in the query as it was written
@@ -296,6 +317,8 @@ def run_query(source, query: str, fmt: str = "table", bindings: Mapping[str, obj
             except Exception:       # noqa: BLE001 - it parsed: keep the first error
                 pass
         raise QueryError(_syntax_message(str(e))) from None
+    except VrdemoError:                             # a store's own one line (an endpoint down)
+        raise
     except (OSError, RuntimeError, ValueError) as e:
         raise QueryError(f"query failed: {str(e).splitlines()[0]}") from None
     if isinstance(result, ox.QueryBoolean):
@@ -304,6 +327,8 @@ def run_query(source, query: str, fmt: str = "table", bindings: Mapping[str, obj
         return result.serialize(format=_RESULTS[fmt]).decode("utf-8")
     if isinstance(result, ox.QueryTriples):
         return result.serialize(format=ox.RdfFormat.N_TRIPLES).decode("utf-8")
+    if isinstance(result, list):                    # an endpoint's triples
+        return ox.serialize(result, format=ox.RdfFormat.N_TRIPLES).decode("utf-8")
     if fmt != "table":
         return result.serialize(format=_RESULTS[fmt]).decode("utf-8")
     names = [v.value for v in result.variables]

@@ -8,6 +8,7 @@ from rdflib import RDFS
 
 from ..knowledge.facts import PREFIXES, Syntax, activity_iri, resource_iri, subject_block
 from ..knowledge.namespace import DATA, VR
+from ..knowledge.rdf_sources import register_rdf_writer
 from .build import TaskGraphError
 from .rdf_goals import goal_blocks
 
@@ -167,3 +168,7 @@ def task_graph_to_rdf(G: nx.DiGraph, rec_id: str | None = None):
     g.bind("data", str(DATA))
     g.parse(data=task_graph_rdf_text(G, rec_id, "nt"), format="nt")
     return g
+
+
+# a task graph handed to the knowledge layer's SPARQL is queried as these triples
+register_rdf_writer(nx.DiGraph, lambda G: task_graph_rdf_text(G, fmt="nt"))
