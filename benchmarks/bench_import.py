@@ -9,7 +9,9 @@ std_msgs/Float64 (972,001 messages for 324,000 frames). It and its map and
 scene files are cached in the bench cache; --quick uses 32,400 frames (six
 minutes), times also shown scaled x10 to an hour.
 
-Each command runs in a fresh process (wall time, peak RSS of the child).
+Each command runs in a fresh process (wall time, CPU time and peak RSS of the
+child), the baseline and the imports interleaved; the import's ``-v`` line
+must say it read every message of the bag.
 Baseline, same run, same bag: rosbags alone reading and deserialising every
 message (``AnyReader.messages`` and ``deserialize``). Target: ``vrdemo import
 BAG -o rec.jsonl --map rig.yaml`` <= 2x the baseline. Writing gzip
@@ -17,6 +19,7 @@ BAG -o rec.jsonl --map rig.yaml`` <= 2x the baseline. Writing gzip
 """
 from __future__ import annotations
 
+import re
 import shutil
 import statistics
 import sys
@@ -130,6 +133,9 @@ def run(quick: bool, seed: int = 0):
     scale = C.ONE_HOUR / frames
     reps = 1 if quick else 2
     bag, rig, gen = cached_bag(frames, seed)
+    from rosbags.rosbag2 import Reader
+    with Reader(bag) as reader:
+        messages = reader.message_count          # every message is one the import needs
     py = sys.executable
     out_dir = Path(tempfile.mkdtemp(prefix="vrdemo-bench-import-", dir=C.CACHE))
     try:
@@ -138,30 +144,44 @@ def run(quick: bool, seed: int = 0):
             base.append(C.run_measured([py, "-c", BASELINE, str(bag)]))
             for ext, acc in ((".jsonl", plain), (".jsonl.gz", gz)):
                 out = out_dir / f"rec{ext}"
-                r = C.run_measured([py, "-m", "vrdemo", "import", str(bag), "-o", str(out), "--map", str(rig), "-q"])
+                r = C.run_measured([py, "-m", "vrdemo", "import", str(bag), "-o", str(out), "--map", str(rig), "-v"])
                 if r["rc"] != 0:
                     raise RuntimeError(f"vrdemo import failed: {r['stderr']}")
+                read = re.search(r"read ([\d,]+) messages", r["stderr"])
+                if read is None or int(read.group(1).replace(",", "")) != messages:
+                    raise RuntimeError(f"vrdemo import read other messages than the bag's {messages:,}: {r['stderr']}")
                 acc.append(r)
                 size = out.stat().st_size
                 out.unlink()
                 acc[-1]["size"] = size
         b = statistics.median(x["wall"] for x in base)
-        rows = [["rosbags: read and deserialise every message (baseline)", f"{b:.1f} s",
-                 f"{max(x['maxrss_kb'] for x in base) / 1024:,.0f} MB", "1.00x",
-                 f"{_size(bag) / 1e6:,.0f} MB bag" + (f", written in {gen:.0f} s" if gen else ", cached")]]
+        bc = statistics.median(x["cpu"] for x in base)
+        sc = f"; scaled x{scale:g}" if quick else ""
+        rows = [["rosbags: read and deserialise every message (baseline)", f"{b:.1f} s", f"{bc:.1f} s",
+                 f"{max(x['maxrss_kb'] for x in base) / 1024:,.0f} MB", "baseline", "1.00x", "1.00x",
+                 f"{messages:,} messages, {_size(bag) / 1e6:,.0f} MB bag"
+                 + (f", written in {gen:.0f} s" if gen else ", cached")
+                 + (f"{sc}: {b * scale:.0f} s" if quick else "")]]
         ratios = {}
-        for label, acc in (("vrdemo import -o rec.jsonl", plain), ("vrdemo import -o rec.jsonl.gz", gz)):
+        for label, acc, goal in (("vrdemo import -o rec.jsonl", plain, f"<= {T_RATIO:g}x"),
+                                 ("vrdemo import -o rec.jsonl.gz", gz, "INFO")):
             w = statistics.median(x["wall"] for x in acc)
+            c = statistics.median(x["cpu"] for x in acc)
             ratios[label] = w / b
-            sc = f"; scaled x{scale:g}: {w * scale:.0f} s" if quick else ""
-            rows.append([label, f"{w:.1f} s", f"{max(x['maxrss_kb'] for x in acc) / 1024:,.0f} MB",
-                         f"{w / b:.2f}x", f"{frames / w:,.0f} frames/s, {acc[-1]['size'] / 1e6:,.0f} MB{sc}"])
+            rows.append([label, f"{w:.1f} s", f"{c:.1f} s", f"{max(x['maxrss_kb'] for x in acc) / 1024:,.0f} MB",
+                         goal, f"{w / b:.2f}x", f"{c / bc:.2f}x",
+                         f"{frames / w:,.0f} frames/s, {acc[-1]['size'] / 1e6:,.0f} MB"
+                         + (f"{sc}: {w * scale:.0f} s" if quick else "")])
         C.table(f"import one hour{' (quick: 32,400 frames)' if quick else ''}: {frames:,} frames, 22 tf frames "
-                f"and 2 grips at 90 Hz", ["what", f"wall (median of {reps})", "peak RSS", "vs rosbags", "notes"],
-                rows, [f"target: vrdemo import <= {T_RATIO:.0f}x rosbags reading the same messages"])
+                f"and 2 grips at 90 Hz, ROS 2 MCAP bag",
+                ["what", f"wall (median of {reps})", "CPU", "peak RSS", "target", "wall vs rosbags",
+                 "CPU vs rosbags", "notes"], rows,
+                [f"target: vrdemo import (wall) <= {T_RATIO:g}x rosbags reading the same messages, both in a fresh "
+                 f"process, runs interleaved; CPU (user + sys of the process) is shown because the machine may be "
+                 f"shared"])
         r = ratios["vrdemo import -o rec.jsonl"]
-        C.target(NAME, "vrdemo import vs rosbags reading", f"{r:.2f}x", f"<= {T_RATIO:.0f}x", r <= T_RATIO)
+        C.target(NAME, "vrdemo import vs rosbags reading", f"{r:.2f}x", f"<= {T_RATIO:g}x", r <= T_RATIO)
         g = ratios["vrdemo import -o rec.jsonl.gz"]
-        C.target(NAME, "the same, writing gzip", f"{g:.2f}x", f"<= {T_RATIO:.0f}x", g <= T_RATIO, info=True)
+        C.target(NAME, "the same, writing gzip", f"{g:.2f}x", f"<= {T_RATIO:g}x", g <= T_RATIO, info=True)
     finally:
         shutil.rmtree(out_dir, ignore_errors=True)

@@ -235,6 +235,12 @@ def _bag(tmp_path, edit=None, **kw):
                      edit=edit, **kw)
 
 
+@pytest.fixture(scope="module")
+def plain_bag(tmp_path_factory):
+    """Two seconds of the example as a ROS 2 MCAP bag, unedited: for the maps that do not fit it."""
+    return _bag(tmp_path_factory.mktemp("plain"))
+
+
 def _import_fails(capsys, tmp_path, bag, rig, *words):
     before = files_in(tmp_path)
     code, out, err = run(capsys, "import", bag, "-o", tmp_path / "rec.jsonl.gz", "--map", rig)
@@ -287,33 +293,65 @@ def test_a_grip_topic_whose_time_goes_back_is_refused(tmp_path, capsys):
                   "time goes back")
 
 
-def test_a_frame_the_map_names_that_never_appears_is_named(tmp_path, capsys):
-    bag = _bag(tmp_path)
+def test_a_frame_the_map_names_that_never_appears_is_named(tmp_path, capsys, plain_bag):
+    bag = plain_bag
     rig = write_map(tmp_path, {"rod_1: tracker_rod_1": "rod_1: tracker_of_rod_one"})
     _import_fails(capsys, tmp_path, bag, rig, "frame tracker_of_rod_one", "parts.rod_1", "never appears in /tf",
                   "frames seen:", "tracker_rod_1")
 
 
-def test_a_table_frame_that_never_appears_is_named(tmp_path, capsys):
-    _import_fails(capsys, tmp_path, _bag(tmp_path), write_map(tmp_path, {"table_frame: table": "table_frame: desk"}),
+def test_a_table_frame_that_never_appears_is_named(tmp_path, capsys, plain_bag):
+    _import_fails(capsys, tmp_path, plain_bag, write_map(tmp_path, {"table_frame: table": "table_frame: desk"}),
                   "frame desk", "table_frame", "never appears")
 
 
-def test_a_grip_topic_missing_from_the_bag_is_named(tmp_path, capsys):
+def test_a_grip_topic_missing_from_the_bag_is_named(tmp_path, capsys, plain_bag):
     rig = write_map(tmp_path, {"grip: /vr/right/grip": "grip: /vr/right/trigger"})
-    _import_fails(capsys, tmp_path, _bag(tmp_path), rig, "no grip topic /vr/right/trigger", "hands.right.grip",
+    _import_fails(capsys, tmp_path, plain_bag, rig, "no grip topic /vr/right/trigger", "hands.right.grip",
                   "the bag's topics:", "/vr/right/grip")
 
 
-def test_a_pose_topic_missing_from_the_bag_is_named(tmp_path, capsys):
+def test_a_pose_topic_missing_from_the_bag_is_named(tmp_path, capsys, plain_bag):
     rig = write_map(tmp_path, {"/tracker/rod_2/pose": "/tracker/rod_2/odom"})
-    _import_fails(capsys, tmp_path, _bag(tmp_path), rig, "no topic /tracker/rod_2/odom", "parts.rod_2")
+    _import_fails(capsys, tmp_path, plain_bag, rig, "no topic /tracker/rod_2/odom", "parts.rod_2")
 
 
-def test_a_joint_the_joint_state_lacks_is_named_with_its_joints(tmp_path, capsys):
+def test_a_joint_the_joint_state_lacks_is_named_with_its_joints(tmp_path, capsys, plain_bag):
     rig = write_map(tmp_path, {"joint: trigger": "joint: index"})
-    _import_fails(capsys, tmp_path, _bag(tmp_path), rig, "/vr/left/joint_states", "no joint index",
+    _import_fails(capsys, tmp_path, plain_bag, rig, "/vr/left/joint_states", "no joint index",
                   "its joints: thumb, trigger")
+
+
+def test_a_grip_topic_without_a_message_is_named(tmp_path, capsys):
+    bag = _bag(tmp_path, lambda topic, bag_ns, msg: None if topic == "/vr/right/grip" else msg)
+    _import_fails(capsys, tmp_path, bag, write_map(tmp_path), "grip topic /vr/right/grip", "hands.right.grip",
+                  "has no message in the bag")
+
+
+def _drop_frame_outside(child, t0, t1):
+    def edit(topic, bag_ns, msg):
+        if topic == "/tf" and not t0 <= (bag_ns - BASE_NS) / 1e9 <= t1:
+            return dataclasses.replace(msg, transforms=[tr for tr in msg.transforms if tr.child_frame_id != child])
+        return msg
+    return edit
+
+
+def test_a_tracker_that_starts_late_or_stops_early_is_refused_not_cut_off(tmp_path, capsys):
+    """Resampling spans the time every tracked frame has a pose: a tracker that starts 0.5 s late or
+    stops 0.5 s early would cut the recording short, and is refused as a gap at the start or the end."""
+    rig = write_map(tmp_path)
+    bag = _bag(tmp_path, _drop_frame_outside("tracker_rod_1", 0.5, 2.0))
+    err = _import_fails(capsys, tmp_path, bag, rig, "frame tracker_rod_1: no pose for the first 0.",
+                        "longer than max_gap (0.1 s)", "raise max_gap")
+    assert re.search(r"the first 0\.(49\d|50\d) s \(its first at stamp 1700000000\.6\d+ s \(0\.5\d\d s into the bag\)", err), err
+    (tmp_path / "early").mkdir()
+    bag = _bag(tmp_path / "early", _drop_frame_outside("tracker_rod_1", 0.0, 1.5))
+    err = _import_fails(capsys, tmp_path, bag, rig, "frame tracker_rod_1: no pose for the last 0.",
+                        "longer than max_gap (0.1 s)", "raise max_gap")
+    assert re.search(r"the last 0\.5\d\d s", err), err
+    code, out, err = run(capsys, "import", bag, "-o", tmp_path / "cut.jsonl", "--map",
+                         write_map(tmp_path / "early", {"max_gap: 0.1": "max_gap: 0.6"}), "-q")
+    assert code == 0 and err == "" and out.startswith("13")           # 1.5 s at 90 Hz: 135 or 136 frames
 
 
 def test_a_frame_without_a_chain_to_the_table_is_refused(tmp_path, capsys):
@@ -355,7 +393,8 @@ def test_a_bad_output_name_is_refused_before_reading(tmp_path, capsys):
 @pytest.mark.parametrize("text, words", [
     ("", ["empty file, not a map file"]),
     ("scene: [", ["not valid YAML"]),
-    ("- a\n- b\n", ["expected a mapping"]),
+    ("- a\n- b\n", ["not a map file; a map file is a YAML mapping", "docs/interop.md", "this one is a list of 2 items"]),
+    ("Moving,ObjectInHand,activity\nMove,Null,Reach\n", ["not a map file", "this one is text"]),
     ("scene: truss_small\nhands: {}\n", ["table_frame: missing"]),
     ("scene: nope\ntable_frame: t\nhands: {left: {frame: h, grip: /g}}\n", ["scene:", "nope"]),
     ("scene: truss_small\ntable_frame: t\nhands: {middle: {frame: h, grip: /g}}\n", ["hands.middle", "left or right"]),
@@ -365,7 +404,7 @@ def test_a_bad_output_name_is_refused_before_reading(tmp_path, capsys):
     ("scene: truss_small\ntable_frame: t\nhands: {left: {frame: h, grip: {topic: g}}}\n",
      ["hands.left.grip.topic", "starts with /"]),
     ("scene: truss_small\ntable_frame: t\nhands: {left: {frame: h, grip: {topic: /g, threshold: high}}}\n",
-     ["hands.left.grip.threshold", "expected a number", "'high'"]),
+     ["hands.left.grip.threshold", "expected a number", 'got "high"']),
     ("scene: truss_small\ntable_frame: t\nhands: {left: {frame: h, grip: {topic: /g, button: 1}}}\n",
      ["hands.left.grip.button", "unknown key", "topic, joint, threshold"]),
     ("scene: truss_small\ntable_frame: t\nrate_hz: 0\nhands: {left: {frame: h, grip: /g}}\n",
@@ -396,6 +435,7 @@ def test_a_bad_map_file_is_one_line_naming_the_file_and_the_entry(tmp_path, caps
 def test_a_missing_map_file_is_said(tmp_path, capsys):
     code, out, err = run(capsys, "import", tmp_path / "bag", "-o", tmp_path / "rec.jsonl", "--map", tmp_path / "r.yaml")
     assert_one_error(code, err, "r.yaml: no such map file")
+    assert out == "" and files_in(tmp_path) == []
 
 
 def test_a_scene_file_is_found_beside_the_map(tmp_path):
@@ -481,6 +521,34 @@ def test_equal_stamps_keep_the_last_message_and_a_stamp_of_zero_is_the_bags_time
             x.transforms[0].header.stamp = N(sec=0, nanosec=0)
     imp = frames_from_messages(rig, TOPICS, zero)
     assert np.allclose(imp.hand_pos[:, 0, 1], -imp.t)
+
+
+def test_pose_topics_in_the_tables_frame_need_no_tf_and_a_bool_grip_closes_when_true():
+    """A Unity rig that publishes each hand and part as a PoseStamped in the table's frame, and a
+    grip button as a std_msgs/Bool (timed by the bag: a Bool has no header), needs no /tf at all."""
+    rig = parse_rig({"scene": "truss_small", "table_frame": "bench", "rate_hz": 20,
+                     "hands": {"right": {"topic": "/unity/right/pose", "grip": "/unity/right/grip"}},
+                     "parts": {"rod_1": {"topic": "/unity/rod_1/pose"}}}, "rig.yaml")
+    topics = {"/unity/right/pose": "geometry_msgs/msg/PoseStamped", "/unity/rod_1/pose": "geometry_msgs/msg/PoseStamped",
+              "/unity/right/grip": "std_msgs/msg/Bool"}
+    half = (0.0, 0.0, np.sin(np.pi / 4), np.cos(np.pi / 4))
+    msgs = []
+    for t in np.arange(0.0, 0.51, 0.1):
+        ns = int(round(t * 1e9))
+        u = t / 0.5
+        q = (0.0, 0.0, np.sin(np.pi / 4 * u), np.cos(np.pi / 4 * u))           # 0 to 90 degrees about z
+        for topic, p in (("/unity/right/pose", (0.1 * u, 0.0, 0.3)), ("/unity/rod_1/pose", (0.5, 0.2, 0.01))):
+            msgs.append((topic, "", ns, N(header=N(stamp=_stamp(t), frame_id="bench"),
+                                         pose=N(position=N(x=p[0], y=p[1], z=p[2]),
+                                                orientation=N(x=q[0], y=q[1], z=q[2], w=q[3])))))
+        msgs.append(("/unity/right/grip", "", ns + 1_000_000, N(data=bool(t > 0.25))))     # closes at 0.301 s
+    imp = frames_from_messages(rig, topics, msgs)
+    assert imp.header["hands"] == ["right"] and imp.t[-1] == pytest.approx(0.5) and len(imp.t) == 11
+    assert np.allclose(imp.hand_pos[:, 0, 0], 0.1 * imp.t / 0.5)                    # linear between messages
+    angle = 2 * np.arctan2(imp.hand_quat[:, 0, 2], imp.hand_quat[:, 0, 3])           # slerp: angle linear in time
+    assert np.allclose(angle, np.pi / 2 * imp.t / 0.5)
+    assert np.allclose(imp.hand_quat[-1, 0], half)
+    assert imp.grip[:, 0].tolist() == [0] * 6 + [1] * 5                           # 0.30 s is the nearest frame
 
 
 def test_slerp_takes_the_short_way_and_stays_unit():

@@ -4,6 +4,8 @@ Both files are read back with their own libraries (Rerun's ``rerun.chunk.RrdRead
 reader with ``mcap-protobuf-support``'s decoder): every frame's poses and every segment are there, with
 the values the recording and its reasoning have.
 """
+import contextlib
+import io
 import json
 from collections import defaultdict
 from pathlib import Path
@@ -48,19 +50,21 @@ def reference():
 
 @pytest.fixture(scope="module")
 def exported(tmp_path_factory):
+    """The example exported once by the command, both files; what it printed (stdout, stderr)."""
     folder = tmp_path_factory.mktemp("export")
     rrd, mcap = folder / "demo.rrd", folder / "demo.mcap"
-    code = main(["export", str(EXAMPLE), "--rerun", str(rrd), "--mcap", str(mcap), "-q"])
-    assert code == 0
-    return rrd, mcap
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main(["export", str(EXAMPLE), "--rerun", str(rrd), "--mcap", str(mcap)])
+    assert code == 0, err.getvalue()
+    return rrd, mcap, out.getvalue(), err.getvalue()
 
 
-def test_export_writes_both_files_and_names_them(tmp_path, capsys):
-    rrd, mcap = tmp_path / "a.rrd", tmp_path / "a.mcap"
-    code, out, err = run(capsys, "export", EXAMPLE, "--rerun", rrd, "--mcap", mcap)
-    assert code == 0 and out == f"{rrd}\n{mcap}\n", (out, err)
+def test_export_writes_both_files_and_names_them(exported):
+    rrd, mcap, out, err = exported
+    assert out == f"{rrd}\n{mcap}\n", (out, err)
     assert "frames labelled" in err and "Traceback" not in err
-    assert files_in(tmp_path) == ["a.mcap", "a.rrd"]
+    assert files_in(rrd.parent) == ["demo.mcap", "demo.rrd"]
 
 
 # --------------------------------------------------------------------------- Rerun
@@ -123,9 +127,34 @@ def test_the_rrd_holds_every_frames_labels_and_every_segment_and_step(exported, 
         assert [v[0] for v in seg["end_frame"][1]] == [s["end_frame"] for s in want]
         assert len(seg["TextLog:text"][1]) == len(want)
     assert sum(len(cols[f"/segments/{ch}"]["activity"][1]) for ch in ("left", "right", "both")) == len(res.segments)
+    for ch in ("left", "right", "both"):                    # the plotted values: each label's index in the classes
+        _, codes = cols[f"/labels/{ch}"]["Scalars:scalars"]
+        want = [float(res.classes.index(x)) if x is not None else None for x in res.labels(ch)]
+        assert [None if np.isnan(v[0]) else v[0] for v in codes] == want, ch
+    (doc,), = [v for v in cols["/labels"]["TextDocument:text"][1]]
+    assert all(f"| {k} | {name} |" in doc for k, name in enumerate(res.classes))
     steps = [st for st in reference["plan"]["steps"] if st["t_start"] is not None]
-    assert steps and [v[0] for v in cols["/plan/steps"]["id"][1]] == [st["id"] for st in steps]
-    assert cols["/plan/steps"]["TextLog:text"][1][0][0].startswith(steps[0]["id"] + " " + steps[0]["activity"])
+    got = cols["/plan/steps"]
+    assert steps and [v[0] for v in got["id"][1]] == [st["id"] for st in steps]
+    assert got["id"][0] == pytest.approx([st["t_start"] for st in steps], abs=1e-9)       # each at its start
+    assert [v[0] for v in got["activity"][1]] == [st["activity"] for st in steps]
+    assert [v[0] for v in got["t_start"][1]] == pytest.approx([st["t_start"] for st in steps])
+    assert [v[0] for v in got["t_end"][1]] == pytest.approx([st["t_end"] for st in steps])
+    assert [v[0] for v in got["hands"][1]] == [" ".join(st["hands"]) for st in steps]
+    assert got["TextLog:text"][1][0][0].startswith(steps[0]["id"] + " " + steps[0]["activity"])
+    # the steps as spans: per lane (a step's hand, or both), every frame inside a step holds its index
+    t = reference["frames"].t
+    lanes = {}
+    for k, st in enumerate(reference["plan"]["steps"]):
+        if st["t_start"] is None:
+            continue
+        lane = st["hands"][0] if len(st["hands"]) == 1 else "both"
+        lanes.setdefault(lane, np.full(len(t), np.nan))[(t >= st["t_start"] - 1e-9) & (t <= st["t_end"] + 1e-9)] = k
+    assert lanes
+    for lane, want in lanes.items():
+        ts, vals = cols[f"/plan/{lane}"]["Scalars:scalars"]
+        assert np.allclose(ts, t, atol=1e-9)
+        assert np.array_equal(np.array([v[0] for v in vals]), want, equal_nan=True), lane
 
 
 # --------------------------------------------------------------------------- MCAP
@@ -184,7 +213,12 @@ def test_the_mcap_holds_every_frames_labels_and_every_segment_and_step(exported,
     assert segs == want
     assert [t for t, _ in topics["/vrdemo/segments"]] == sorted(t for t, _ in topics["/vrdemo/segments"])
     steps = [doc for _, doc in topics["/vrdemo/plan/steps"]]
-    assert [s["id"] for s in steps] == [s["id"] for s in reference["plan"]["steps"] if s["t_start"] is not None]
+    want_steps = [s for s in reference["plan"]["steps"] if s["t_start"] is not None]
+    assert steps and sorted(steps, key=lambda s: s["id"]) == sorted(want_steps, key=lambda s: s["id"])
+    assert [t for t, _ in topics["/vrdemo/plan/steps"]] == pytest.approx(sorted(s["t_start"] for s in want_steps))
+    c = reference["frames"]
+    assert [[d["grip"][h] for h in reference["header"].hands] for d in labels] == c.grip.astype(int).tolist()
+    assert [t for t, _ in topics["/vrdemo/labels"]] == pytest.approx(c.t.tolist(), abs=1e-9)
     logs = [msg for _, msg in topics["/vrdemo/log"]]
     assert len(logs) == len(segs) + len(steps) and {m.name for m in logs} >= {"segments/left", "plan"}
     assert json.loads(attachments["plan.json"])["format"] == "vrdemo-plan"

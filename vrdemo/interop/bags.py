@@ -28,7 +28,10 @@ The rules (docs/interop.md says them to the user):
   messages around each time; a grip's change lands on the frame nearest to its
   time (a frame's grip is the value in force half a frame after it; open before
   the first message). Two messages of a tracked frame more than
-  ``max_gap`` apart are an error naming the frame and the time.
+  ``max_gap`` apart are an error naming the frame and the time, and so is a
+  tracked frame whose poses begin more than ``max_gap`` after another's, or
+  end more than ``max_gap`` before (it would cut the recording short); a grip
+  topic without a message is an error too.
 * Left out: ``held``, ``contacts``, ``connectable`` and ``events``; the
   reasoner derives them (docs/recording-format.md).
 
@@ -339,7 +342,8 @@ class _Series:
         if len(gaps):
             i = int(gaps[0])
             raise BagError(f"{name}: {what}: no pose for {(t[i + 1] - t[i]) / NS:.3f} s after "
-                           f"{clock(int(t[i]))}, longer than max_gap ({max_gap:g} s)")
+                           f"{clock(int(t[i]))}, longer than max_gap ({max_gap:g} s); raise max_gap in the "
+                           f"map to interpolate across it")
         self.what, self.t, self.v = what, t, v
 
     def at(self, grid_ns: np.ndarray):
@@ -459,13 +463,28 @@ class _Tree:
         return pos, quat
 
 
-def _grid(tree: _Tree, sources, col: _Collector, rate_hz: float, name: str, clock: _Clock) -> np.ndarray:
-    """The frames' times (bag ns): every 1/rate s while every tracked frame has a pose."""
+def _grid(tree: _Tree, sources, col: _Collector, rate_hz: float, max_gap: float, name: str,
+          clock: _Clock) -> np.ndarray:
+    """The frames' times (bag ns): every 1/rate s while every tracked frame has a pose; a tracked frame
+    whose poses begin or end more than ``max_gap`` after or before the others' is refused."""
     moving = [s for s in (tree.series(c) for c in sources) if s is not None]
     if moving:
         first = max(moving, key=lambda s: s.t[0])
         last = min(moving, key=lambda s: s.t[-1])
         start, end = int(first.t[0]), int(last.t[-1])
+        gap = round(max_gap * NS)
+        earliest = min(moving, key=lambda s: s.t[0])
+        if start - int(earliest.t[0]) > gap:        # a tracker that starts late would cut the start off
+            raise BagError(f"{name}: {first.what}: no pose for the first {(start - int(earliest.t[0])) / NS:.3f} s "
+                           f"(its first at {clock(start)}, {earliest.what}'s at {clock(int(earliest.t[0]))}), "
+                           f"longer than max_gap ({max_gap:g} s); raise max_gap in the map to start the "
+                           f"recording at its first pose")
+        latest = max(moving, key=lambda s: s.t[-1])
+        if int(latest.t[-1]) - end > gap:           # one that stops early would cut the end off
+            raise BagError(f"{name}: {last.what}: no pose for the last {(int(latest.t[-1]) - end) / NS:.3f} s "
+                           f"(its last at {clock(end)}, {latest.what}'s at {clock(int(latest.t[-1]))}), "
+                           f"longer than max_gap ({max_gap:g} s); raise max_gap in the map to end the "
+                           f"recording at its last pose")
         if end < start:
             raise BagError(f"{name}: the tracked frames never all have a pose at once: {last.what} ends at "
                            f"{clock(end)}, before {first.what} begins at {clock(start)}")
@@ -511,7 +530,11 @@ def frames_from_messages(rig: Rig, topics: dict, messages: Iterable, *, name: st
     tree = _Tree(col, rig, name, clock)
     paths = [tree.path(_frame(s.frame) if s.frame else s.topic, s.entry) for s in rig.pose_sources]
     used = list(dict.fromkeys(c for up, down in paths for c in up + down))
-    grid = _grid(tree, used, col, rig.rate_hz, name, clock)
+    for h in rig.hands:
+        if not len(col.grips[h.grip.topic][0]):
+            raise BagError(f"{name}: grip topic {h.grip.topic} ({h.grip.entry}.topic of {rig.path}) has no "
+                           f"message in the bag; give the topic the {h.name} grip is published on")
+    grid = _grid(tree, used, col, rig.rate_hz, rig.max_gap, name, clock)
     H, O = len(rig.hands), len(rig.parts)
     n = len(grid)
     hand_pos, hand_quat = np.empty((n, H, 3)), np.empty((n, H, 4))

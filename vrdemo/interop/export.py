@@ -153,6 +153,21 @@ def _lane_steps(tl: Timeline) -> dict:
     return lanes
 
 
+def _codes_text(classes) -> str:
+    """What the numbers of the ``labels/CHANNEL`` plots mean, as a markdown table.
+
+    >>> print(_codes_text(["Idle", "Reach"]))
+    | value | activity |
+    | --- | --- |
+    | 0 | Idle |
+    | 1 | Reach |
+    <BLANKLINE>
+    no value: no activity
+    """
+    rows = "".join(f"| {k} | {name} |\n" for k, name in enumerate(classes))
+    return f"| value | activity |\n| --- | --- |\n{rows}\nno value: no activity"
+
+
 def _text(v) -> str:
     return "" if v is None else str(v)
 
@@ -179,6 +194,8 @@ def write_rerun(tl: Timeline, path) -> Path:
     for o, part in enumerate(tl.parts):
         body(f"world/{part_frame(part)}", tl.obj_pos[:, o], tl.obj_quat[:, o], tl.part_sizes.get(part, (0.01,) * 3),
              part, _COLOURS["part"])
+    chunks.append(Chunk.from_columns("labels", [], rr.TextDocument.columns(
+        text=[_codes_text(tl.classes)], media_type=["text/markdown"])))
     for ch in CHANNELS:
         codes = tl.codes[ch].astype(float)
         codes[tl.codes[ch] < 0] = math.nan

@@ -129,8 +129,34 @@ def _fail(path, entry, what):
 
 
 def _shown(v) -> str:
-    s = repr(v)
-    return s if len(s) <= 40 else s[:37] + "..."
+    """A YAML value as a message says it, in YAML's words, not Python's: ``"high"``, ``a list of 2``.
+
+    >>> _shown("high"), _shown([1, 2]), _shown({"a": 1}), _shown(None), _shown(True), _shown(0.5)
+    ('"high"', 'a list of 2 items', 'a mapping', 'nothing', 'true', '0.5')
+    """
+    if v is None:
+        return "nothing"
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return f"{v:g}" if isinstance(v, float) else str(v)
+    if isinstance(v, str):
+        text = " ".join(v.split()) if v.strip() else v
+        return f'"{text}"' if len(text) <= 30 else f'"{text[:27]}..."'
+    if isinstance(v, (list, tuple)):
+        return f"a list of {len(v)} item{'' if len(v) == 1 else 's'}"
+    if isinstance(v, dict):
+        return "a mapping"
+    return "a value of another kind"
+
+
+def _kind(v) -> str:
+    """What a YAML document is, when it is not a mapping: ``text``, ``a list of 2 items``."""
+    if isinstance(v, str):
+        return "text"
+    if isinstance(v, (int, float)) and not isinstance(v, bool):
+        return "a number"
+    return _shown(v)
 
 
 def _name(path, entry, v) -> str:
@@ -204,6 +230,9 @@ def _scene(path, base: Path | None, v):
 def parse_rig(doc, path: str = "map", base: Path | None = None) -> Rig:
     """A map file's YAML document as a :class:`Rig` (``path`` names it in errors; ``base``: the
     folder a scene file's relative path starts from)."""
+    if not isinstance(doc, dict):
+        _fail(path, "", f"not a map file; a map file is a YAML mapping that names the scene, the table's frame, "
+                        f"the hands and the parts (docs/interop.md), and this one is {_kind(doc)}")
     d = _mapping(path, "", doc, TOP_KEYS)
     for k in ("scene", "table_frame", "hands"):
         if k not in d:
