@@ -22,7 +22,7 @@ from .names import HeaderNames
 from .validate import validate_frame
 from .values import QUAT_EPS
 
-__all__ = ["Batch", "ChunkBuilder", "concat_chunks"]
+__all__ = ["Batch", "Columns", "ChunkBuilder", "concat_chunks"]
 
 
 class Batch:
@@ -46,6 +46,75 @@ class Batch:
 
     def __len__(self):
         return len(self.t)
+
+
+class Columns:
+    """One chunk's frames as arrays, filled in file order: by :mod:`.scan`, or from a :class:`Batch`.
+
+    At most ``cap`` rows, ``n`` of them filled: ``t``, ``hpos``, ``hquat``,
+    ``grip``, the object poses given (``opos``, ``oquat``, as read, where
+    ``given``; the others not set), ``line``, and a converted value per row
+    in ``held``, ``contacts``, ``connectable``, ``events``, ``truth``.
+    :meth:`raw` gives a row's line (to explain a bad number). ``lstart``,
+    ``lend``, ``span`` and ``change`` are the scanner's working columns.
+    """
+
+    def __init__(self, H: int, O: int, cap: int):
+        self.cap, self.n, self.H, self.O = cap, 0, H, O
+        self.t = np.empty(cap)
+        self.hpos, self.hquat, self.grip = np.empty((cap, H, 3)), np.empty((cap, H, 4)), np.empty((cap, H))
+        self.opos, self.oquat = np.empty((cap, O, 3)), np.empty((cap, O, 4))
+        self.given = np.empty((cap, O), dtype=bool)
+        self.line = np.empty(cap, dtype=np.int64)
+        self.lstart, self.lend = np.empty(cap, dtype=np.int64), np.empty(cap, dtype=np.int64)
+        self.span = np.empty((cap, 5, 2), dtype=np.int64)
+        self.change = np.empty((cap, 5), dtype=bool)
+        self.held, self.contacts, self.connectable, self.events, self.truth = [], [], [], [], []
+        self._sources: list = []          # (first row, the buffer its lines are in, or their list)
+
+    def __len__(self):
+        return self.n
+
+    def raw(self, i: int) -> bytes:
+        """The line of row ``i``."""
+        for first, src in reversed(self._sources):
+            if first <= i:
+                return src[i - first] if isinstance(src, list) else src[int(self.lstart[i]):int(self.lend[i])]
+        raise IndexError(i)
+
+    def scanned(self, first: int, n: int, buf: bytes):
+        """Rows ``first`` to ``n`` were read from ``buf`` (``lstart``/``lend`` say where)."""
+        if n > first:
+            self._sources.append((first, buf))
+            self.n = n
+
+    def take(self, b: Batch):
+        """Add the frames of a batch (then empty it) after the rows so far."""
+        m = len(b)
+        if not m:
+            return
+        H, O, r = self.H, self.O, self.n
+        s = slice(r, r + m)
+        self.t[s] = b.t
+        self.hpos[s] = np.array(b.hpos, dtype=np.float64).reshape(m, H, 3)
+        self.hquat[s] = np.array(b.hquat, dtype=np.float64).reshape(m, H, 4)
+        self.grip[s] = np.array(b.grip, dtype=np.float64).reshape(m, H)
+        full_rows = np.array(b.full_rows, dtype=np.int64)
+        cells = np.array(b.cells, dtype=np.int64)
+        kernels.place_objects(full_rows, np.array(b.full_pos, dtype=np.float64).reshape(len(full_rows), O, 3),
+                              np.array(b.full_quat, dtype=np.float64).reshape(len(full_rows), O, 4),
+                              cells, np.array(b.cell_pos, dtype=np.float64).reshape(len(cells), 3),
+                              np.array(b.cell_quat, dtype=np.float64).reshape(len(cells), 4),
+                              self.opos[s], self.oquat[s], self.given[s])
+        self.line[s] = b.lines
+        self.held += b.held
+        self.contacts += b.contacts
+        self.connectable += b.connectable
+        self.events += b.events
+        self.truth += b.truth
+        self._sources.append((r, b.raw))
+        self.n = r + m
+        b.__init__()
 
 
 class ChunkBuilder:
@@ -84,47 +153,40 @@ class ChunkBuilder:
             return e
         return BadField("", fallback)
 
-    def finish(self, b: Batch) -> Chunk | None:
-        """Check the numbers of a batch, drop or raise on bad frames, build the Chunk (None: no frame)."""
-        n, H, O = len(b), self.H, self.O
+    def finish(self, b: Columns) -> Chunk | None:
+        """Check the numbers of a chunk's rows, drop or raise on bad frames, build the Chunk (None: no frame)."""
+        n, O = b.n, self.O
         if n == 0:
             return None
-        t = np.array(b.t, dtype=np.float64)
-        hpos = np.array(b.hpos, dtype=np.float64).reshape(n, H, 3)
-        hquat = np.array(b.hquat, dtype=np.float64).reshape(n, H, 4)
-        grip = np.array(b.grip, dtype=np.float64).reshape(n, H)
-        full_rows = np.array(b.full_rows, dtype=np.int64)
-        cells = np.array(b.cells, dtype=np.int64)
-        full_pos = np.array(b.full_pos, dtype=np.float64).reshape(len(full_rows), O, 3)
-        full_quat = np.array(b.full_quat, dtype=np.float64).reshape(len(full_rows), O, 4)
-        cell_pos = np.array(b.cell_pos, dtype=np.float64).reshape(len(cells), 3)
-        cell_quat = np.array(b.cell_quat, dtype=np.float64).reshape(len(cells), 4)
+        t, hpos, hquat, grip = b.t[:n], b.hpos[:n], b.hquat[:n], b.grip[:n]
+        opos, oquat, given = b.opos[:n], b.oquat[:n], b.given[:n]
 
-        # numbers: finite, quaternions not zero, grip 0/1 (objects: only the poses given)
+        # numbers: finite, quaternions not zero, grip 0/1 (objects: only the poses given; the
+        # others are not set, and forward filled below)
         hn = np.sqrt(np.einsum("nhk,nhk->nh", hquat, hquat))
-        fn = np.sqrt(np.einsum("nok,nok->no", full_quat, full_quat))
-        cn = np.sqrt(np.einsum("nk,nk->n", cell_quat, cell_quat))
         flag = ~np.isfinite(t)
         flag |= ~np.isfinite(hpos).all(axis=(1, 2))
         flag |= ~(hn >= QUAT_EPS).all(axis=1)     # also catches NaN norms
         flag |= ~((grip == 0) | (grip == 1)).all(axis=1)
-        flag[full_rows[~(np.isfinite(full_pos).all(axis=(1, 2)) & (fn >= QUAT_EPS).all(axis=1))]] = True
-        flag[cells[~(np.isfinite(cell_pos).all(axis=1) & (cn >= QUAT_EPS))] // max(O, 1)] = True
-        with np.errstate(divide="ignore", invalid="ignore"):     # bad frames are dropped below
-            full_quat /= fn[..., None]
-            cell_quat /= cn[:, None]
-        if len(full_rows) == n:
-            mask = None
-            opos, oquat = full_pos, full_quat
+        mask = None if given.all() else given
+        if mask is None:                          # every pose given (the norms: as the cells' below)
+            fn = np.sqrt(np.einsum("nok,nok->no", oquat, oquat))
+            flag |= ~(np.isfinite(opos).all(axis=2) & (fn >= QUAT_EPS)).all(axis=1)
+            with np.errstate(divide="ignore", invalid="ignore"):     # bad frames are dropped below
+                oquat /= fn[..., None]
         else:
-            mask = np.empty((n, O), dtype=bool)
-            opos = np.empty((n, O, 3))
-            oquat = np.empty((n, O, 4))
-            kernels.place_objects(full_rows, full_pos, full_quat, cells, cell_pos, cell_quat, opos, oquat, mask)
+            cells = np.flatnonzero(given)
+            cell_pos, cell_quat = opos.reshape(-1, 3)[cells], oquat.reshape(-1, 4)[cells]
+            cn = np.sqrt(np.einsum("nk,nk->n", cell_quat, cell_quat))
+            flag[cells[~(np.isfinite(cell_pos).all(axis=1) & (cn >= QUAT_EPS))] // max(O, 1)] = True
+            with np.errstate(divide="ignore", invalid="ignore"):
+                oquat.reshape(-1, 4)[cells] = cell_quat / cn[:, None]
 
         # time strictly increasing, first frame complete ----------------------
         simple = (not flag.any() and t[0] > self.last_t and bool(np.all(np.diff(t) > 0))
                   and (self.started or mask is None or bool(mask[0].all())))
+        lines, held, contacts, connectable, events, truth = (b.line[:n], b.held, b.contacts, b.connectable,
+                                                             b.events, b.truth)
         if simple:
             self.last_t = float(t[-1])
             self.started = True
@@ -135,12 +197,12 @@ class ChunkBuilder:
             if not keep.all():
                 idx = np.flatnonzero(keep)
                 t, hpos, hquat, grip = t[keep], hpos[keep], hquat[keep], grip[keep]
-                opos, oquat, hn = opos[keep], oquat[keep], hn[keep]
+                opos, oquat, hn, lines = opos[keep], oquat[keep], hn[keep], lines[keep]
                 if mask is not None:
                     mask = mask[keep]
                 pick = lambda xs: [xs[k] for k in idx]  # noqa: E731
-                b.lines, b.held, b.contacts = pick(b.lines), pick(b.held), pick(b.contacts)
-                b.connectable, b.events, b.truth = pick(b.connectable), pick(b.events), pick(b.truth)
+                held, contacts, connectable = pick(held), pick(contacts), pick(connectable)
+                events, truth = pick(events), pick(truth)
                 n = len(t)
 
         # normalise, forward fill, convert axes --------------------------------
@@ -154,28 +216,28 @@ class ChunkBuilder:
             hpos, opos = unity_to_flu(hpos), unity_to_flu(opos)
             hquat, oquat = unity_quat_to_flu(hquat), unity_quat_to_flu(oquat)
         self.report.frames += n
-        return Chunk(line=np.array(b.lines, dtype=np.int64), t=t,
+        return Chunk(line=np.array(lines, dtype=np.int64), t=np.array(t, dtype=np.float64),
                      hand_pos=np.ascontiguousarray(hpos), hand_quat=np.ascontiguousarray(hquat),
                      grip=grip.astype(np.int8),
                      obj_pos=np.ascontiguousarray(opos), obj_quat=np.ascontiguousarray(oquat),
-                     held=b.held, contacts=b.contacts, connectable=b.connectable,
-                     events=b.events, truth=b.truth)
+                     held=held, contacts=contacts, connectable=connectable, events=events, truth=truth)
 
-    def _keep(self, b: Batch, flag: np.ndarray, t: np.ndarray, mask) -> np.ndarray:
-        """Which frames of the batch to keep, in file order; each bad one goes to ``reject``."""
+    def _keep(self, b: Columns, flag: np.ndarray, t: np.ndarray, mask) -> np.ndarray:
+        """Which frames of the chunk to keep, in file order; each bad one goes to ``reject``."""
         keep = np.ones(len(t), dtype=bool)
+        lines = b.line.tolist()
         for i in range(len(t)):
             if flag[i]:
-                e = self.explain(b.raw[i], "bad number")
+                e = self.explain(b.raw(i), "bad number")
                 keep[i] = False
-                self.reject(b.lines[i], e.field, e.reason)
+                self.reject(lines[i], e.field, e.reason)
             elif not t[i] > self.last_t:
                 keep[i] = False
-                self.reject(b.lines[i], "t", f"not strictly increasing ({float(t[i])!r} after {float(self.last_t)!r})")
+                self.reject(lines[i], "t", f"not strictly increasing ({float(t[i])!r} after {float(self.last_t)!r})")
             elif not self.started and mask is not None and not mask[i].all():
                 keep[i] = False
                 missing = [self.names.obj_ids[k] for k in np.flatnonzero(~mask[i])]
-                self.reject(b.lines[i], "objects",
+                self.reject(lines[i], "objects",
                             "the first frame must give every object of the header; missing "
                             + ", ".join(missing[:5]) + (" ..." if len(missing) > 5 else ""))
             else:

@@ -23,7 +23,7 @@ from .errors import BadField
 from .names import HeaderNames
 from .validate import validate_frame
 
-__all__ = ["build_decoders", "FrameDecoder"]
+__all__ = ["build_decoders", "field_decoders", "cached", "FrameDecoder"]
 
 _CACHE_MAX = 4096
 _WS = b" \t\r\n"
@@ -93,10 +93,7 @@ def build_decoders(names: HeaderNames, extra_frame=(), extra_hand=(), extra_pose
     # gives (ids are checked while the columns are built), and the fields that
     # repeat from frame to frame as hashable values (frozen structs, tuples),
     # so that each frame's converted value is one dictionary lookup.
-    Held = _struct("Held", [(h, str | None, None) for h in names.hands], frozen=True)
-    Truth = _struct("Truth", [(k, str | None | msgspec.UnsetType, _UNSET) for k in (*names.hands, "both")],
-                    frozen=True)
-    Pairs = tuple[tuple[str, str], ...]
+    Held, Pairs, Truth = _field_types(names)
     block = _struct("Frame", [
         ("t", float),
         ("hands", Hands),
@@ -108,6 +105,23 @@ def build_decoders(names: HeaderNames, extra_frame=(), extra_hand=(), extra_pose
         ("truth", Truth | None, None),
     ], extra_frame)
     return msgspec.json.Decoder(line), msgspec.json.Decoder(list[block])
+
+
+def _field_types(names: HeaderNames):
+    """The block decoder's types of ``held``, ``contacts``/``connectable`` and ``truth``."""
+    Held = _struct("Held", [(h, str | None, None) for h in names.hands], frozen=True)
+    Truth = _struct("Truth", [(k, str | None | msgspec.UnsetType, _UNSET) for k in (*names.hands, "both")],
+                    frozen=True)
+    return Held, tuple[tuple[str, str], ...], Truth
+
+
+def field_decoders(names: HeaderNames) -> dict[str, msgspec.json.Decoder]:
+    """Decoders of one value of ``held``, ``contacts``, ``connectable``, ``events`` and ``truth``,
+    of the types the block decoder gives them (so that both read a value alike)."""
+    Held, Pairs, Truth = _field_types(names)
+    return {"held": msgspec.json.Decoder(Held), "contacts": msgspec.json.Decoder(Pairs),
+            "connectable": msgspec.json.Decoder(Pairs), "events": msgspec.json.Decoder(list[dict[str, Any]]),
+            "truth": msgspec.json.Decoder(Truth)}
 
 
 _MISS = object()
@@ -138,15 +152,16 @@ def _column(values: list, cache: dict, convert) -> list:
     if _MISS in out:
         for k, r in enumerate(out):
             if r is _MISS:
-                out[k] = _cached(cache, values[k], convert, values[k])
+                out[k] = cached(cache, values[k], convert, values[k])
     return out
 
 
-def _cached(cache: dict, key, convert, value):
-    """``convert(value)``, remembered by ``key``: frames repeat the same few held/contact sets."""
+def cached(cache: dict, key, convert, value=_MISS):
+    """``convert(value)`` (``value``: ``key`` unless given), remembered by ``key``: frames repeat
+    the same few held/contact sets. ``convert`` never gives None."""
     v = cache.get(key)
     if v is None:
-        v = convert(value)
+        v = convert(key if value is _MISS else value)
         if len(cache) > _CACHE_MAX:
             cache.clear()
         cache[key] = v
@@ -201,19 +216,19 @@ class FrameDecoder:
         try:
             held = fr.held
             if held is not None:
-                held = _cached(self.held_cache, tuple(held.items()), names.held, held)
+                held = cached(self.held_cache, tuple(held.items()), names.held, held)
             contacts = fr.contacts
             if contacts is not None:
-                contacts = _cached(self.contacts_cache, tuple(contacts), names.contacts, contacts)
+                contacts = cached(self.contacts_cache, tuple(contacts), names.contacts, contacts)
             conn = fr.connectable
             if conn is not None:
-                conn = _cached(self.conn_cache, tuple(conn), names.connectable, conn)
+                conn = cached(self.conn_cache, tuple(conn), names.connectable, conn)
             events = fr.events
             if events:
                 names.events(events)
             truth = fr.truth
             if truth is not None:
-                _cached(self.truth_cache, tuple(truth.items()), names.truth, truth)
+                cached(self.truth_cache, tuple(truth.items()), names.truth, truth)
         except BadField as e:
             return e
         hl = _astuple(fr.hands)

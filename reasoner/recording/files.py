@@ -16,7 +16,7 @@ from typing import Iterator
 from ..records import ReadReport
 from .errors import RecordingError
 
-__all__ = ["gunzip_blocks", "file_blocks", "file_lines", "gzip_cut_short"]
+__all__ = ["gunzip_blocks", "file_blocks", "file_buffers", "file_lines", "gzip_cut_short"]
 
 _BLOCK = 1 << 20
 
@@ -89,6 +89,23 @@ def file_lines(path: str, report: ReadReport, allow_truncated: bool) -> Iterator
 def file_blocks(path: str, report: ReadReport, allow_truncated: bool) -> Iterator[list[bytes]]:
     """The lines of a plain or gzip file (without newlines), a list per block read, streaming.
 
+    Parameters, what it raises and when are those of :func:`file_buffers`.
+    """
+    for buf in file_buffers(path, report, allow_truncated):
+        parts = buf.split(b"\n")
+        if parts[-1]:
+            yield parts                          # the last line, without a newline
+        elif len(parts) > 1:
+            parts.pop()
+            yield parts
+
+
+def file_buffers(path: str, report: ReadReport, allow_truncated: bool) -> Iterator[bytes]:
+    """A plain or gzip file's bytes, streaming, in buffers of whole lines.
+
+    Each buffer ends with a newline, but the last when the file's last line
+    has none.
+
     Parameters
     ----------
     path : str
@@ -100,7 +117,8 @@ def file_blocks(path: str, report: ReadReport, allow_truncated: bool) -> Iterato
     Raises
     ------
     RecordingError
-        A cut-off (unless allowed) or corrupt gzip stream, at the line reached.
+        A cut-off (unless allowed) or corrupt gzip stream, at the line
+        reached (after the buffers before it).
     """
     count = 0
     rest = b""
@@ -122,10 +140,13 @@ def file_blocks(path: str, report: ReadReport, allow_truncated: bool) -> Iterato
                 raise RecordingError(path, count + 1, None, f"corrupt gzip: {_zlib_reason(e)}") from None
             if block is None:
                 break
-            parts = (rest + block).split(b"\n")
-            rest = parts.pop()
-            count += len(parts)
-            if parts:
-                yield parts
+            cut = block.rfind(b"\n") + 1
+            if not cut:
+                rest += block
+                continue
+            if is_gz:                            # lines counted for the messages of a damaged stream
+                count += block.count(b"\n", 0, cut)
+            yield rest + block[:cut] if rest else block[:cut]
+            rest = block[cut:]
     if rest:
-        yield [rest]
+        yield rest

@@ -13,13 +13,16 @@ from __future__ import annotations
 import itertools
 from typing import Iterable, Iterator
 
+import numpy as np
+
 from ..records import Chunk, Header, ReadReport
-from .chunks import Batch, ChunkBuilder
+from .chunks import Batch, ChunkBuilder, Columns
 from .errors import BadField, BadFrames, RecordingError
 from .fast import FrameDecoder
 from .names import HeaderNames
+from .scan import END, FULL, FrameScanner
 
-__all__ = ["iter_chunks", "chunks_of_blocks"]
+__all__ = ["iter_chunks", "chunks_of_blocks", "chunks_of_buffers"]
 
 _LINES_PER_BLOCK = 16
 _WS = b" \t\r\n"
@@ -78,71 +81,127 @@ def chunks_of_blocks(groups: Iterable[list], header: Header, report: ReadReport 
     Parameters and what it yields and raises are those of :func:`iter_chunks`,
     with ``groups`` an iterable of lists of lines instead of lines.
     """
-    if chunk_frames < 1:
-        raise ValueError("chunk_frames must be at least 1")
-    if report is None:
-        report = ReadReport(path or "<input>")
-    path = path or report.path
-    names = HeaderNames(header)
-    reject = BadFrames(report, path, skip_bad_frames)
-    dec = FrameDecoder(header, names, report)
-    builder = ChunkBuilder(header, names, report, reject)
-    b = Batch()
-    pending: tuple[int, BadField] | None = None     # a non-JSON line: truncated if it is the last
+    r = _Reader(header, report, start_line=start_line, allow_truncated=allow_truncated,
+                skip_bad_frames=skip_bad_frames, chunk_frames=chunk_frames, path=path)
+    for group in groups:
+        yield from r.lines(group)
+    yield from r.end()
 
-    def before_error():
+
+def chunks_of_buffers(buffers: Iterable[bytes], header: Header, report: ReadReport | None, *, start_line: int,
+                      allow_truncated: bool, skip_bad_frames: bool, chunk_frames: int,
+                      path: str | None) -> Iterator[Chunk]:
+    """:func:`iter_chunks` over a file's bytes: buffers of whole lines, each ending with a newline
+    but the last (a file's last line need not end with one).
+
+    The frame lines are read by the scanner (:mod:`.scan`) where it can,
+    and by the block and line paths where it cannot; every path gives the
+    same chunks, and errors are the line paths'. Parameters and what it
+    yields and raises are those of :func:`iter_chunks`.
+    """
+    r = _Reader(header, report, start_line=start_line, allow_truncated=allow_truncated,
+                skip_bad_frames=skip_bad_frames, chunk_frames=chunk_frames, path=path)
+    for buf in buffers:
+        yield from r.buffer(buf)
+    yield from r.end()
+
+
+class _Reader:
+    """The state of one pass over frame lines: decoders, the chunk being filled, a held-back line."""
+
+    # lines the block and line paths read after the scanner stops at one, before it is tried
+    # again; doubled (up to the most) each time it stops again at once
+    _AFTER_STOP, _AFTER_STOP_MOST = _LINES_PER_BLOCK, 64 * _LINES_PER_BLOCK
+
+    def __init__(self, header: Header, report: ReadReport | None, *, start_line: int, allow_truncated: bool,
+                 skip_bad_frames: bool, chunk_frames: int, path: str | None):
+        if chunk_frames < 1:
+            raise ValueError("chunk_frames must be at least 1")
+        if report is None:
+            report = ReadReport(path or "<input>")
+        self.report = report
+        self.path = path or report.path
+        self.allow_truncated = allow_truncated
+        self.skip_bad_frames = skip_bad_frames
+        self.chunk_frames = chunk_frames
+        self.H, self.O = len(header.hands), len(header.objects)
+        self.names = names = HeaderNames(header)
+        self.reject = BadFrames(report, self.path, skip_bad_frames)
+        self.dec = FrameDecoder(header, names, report)
+        self.builder = ChunkBuilder(header, names, report, self.reject)
+        self.header = header
+        self.scanner = None                     # made on first use (a buffer)
+        self.cols = Columns(self.H, self.O, chunk_frames)
+        self.b = Batch()                        # frames of the block and line paths, not yet in cols
+        self.pending: tuple[int, BadField] | None = None     # a non-JSON line: truncated if it is the last
+        self.line = start_line - 1              # the last line read
+        self.nums: list[int] = []               # lines not yet in a block (lists of lines), and their numbers
+        self.raws: list[bytes] = []
+        self.after_stop = self._AFTER_STOP
+
+    def rows(self) -> int:
+        return self.cols.n + len(self.b)
+
+    def chunk(self) -> Chunk | None:
+        """The frames so far as a chunk (None: none), and a new chunk begun."""
+        cols = self.cols
+        cols.take(self.b)
+        self.cols = Columns(self.H, self.O, self.chunk_frames)
+        return self.builder.finish(cols)
+
+    def before_error(self):
         """The frames before a bad line, as a chunk, unless bad lines are skipped (it raises next)."""
-        nonlocal b
-        if not skip_bad_frames:
-            c = builder.finish(b)
-            b = Batch()
+        if not self.skip_bad_frames:
+            c = self.chunk()
             if c is not None:
                 yield c
 
-    def line_by_line(block_lines, block_raw):
+    def line_by_line(self, block_lines, block_raw):
         """The careful path: every line on its own, errors found and said."""
-        nonlocal pending
         for line, raw in zip(block_lines, block_raw):
-            if pending is not None:
-                pl, pe = pending
-                pending = None
-                yield from before_error()
-                reject(pl, pe.field, f"{pe.reason}; {_A_FRAME_IS}")
-            err = dec.add(b, line, raw)
+            if self.pending is not None:
+                pl, pe = self.pending
+                self.pending = None
+                yield from self.before_error()
+                self.reject(pl, pe.field, f"{pe.reason}; {_A_FRAME_IS}")
+            err = self.dec.add(self.b, line, raw)
             if err is not None:
                 if err.not_json:
-                    pending = (line, err)
+                    self.pending = (line, err)
                     continue
-                yield from before_error()
-                reject(line, err.field, err.reason)
+                yield from self.before_error()
+                self.reject(line, err.field, err.reason)
 
-    def flush(block_lines, block_raw):
-        """Add a block of lines (decoded at once when every line is sound); a full batch is a chunk."""
-        nonlocal b
-        if pending is not None or not dec.add_block(b, block_lines, block_raw):
-            yield from line_by_line(block_lines, block_raw)
-        if len(b) >= chunk_frames:
-            c = builder.finish(b)
-            b = Batch()
-            report.skipped.sort(key=lambda s: s.line)
-            if c is not None:
-                yield c
+    def flush(self, block_lines, block_raw):
+        """Add a block of lines (decoded at once when every line is sound); a full chunk is yielded."""
+        if self.pending is not None or not self.dec.add_block(self.b, block_lines, block_raw):
+            yield from self.line_by_line(block_lines, block_raw)
+        if self.rows() >= self.chunk_frames:
+            yield from self.full()
 
-    # blocks of 16 lines: one decode call for many lines, and few enough that
-    # their frames are still in the CPU cache when the columns are built
-    # (measured: 16 to 32 lines read fastest, 1,024 as slowly as one line at
-    # a time); a block never takes the batch past ``chunk_frames``
-    nums: list[int] = []                        # lines not yet in a block, and their numbers
-    raws: list[bytes] = []
-    limit = min(_LINES_PER_BLOCK, chunk_frames)
-    line = start_line - 1
-    for group in groups:
+    def full(self):
+        c = self.chunk()
+        self.report.skipped.sort(key=lambda s: s.line)
+        if c is not None:
+            yield c
+
+    def limit(self) -> int:
+        """How many lines the next block may have: it never takes the chunk past ``chunk_frames``."""
+        return min(_LINES_PER_BLOCK, self.chunk_frames - self.rows())
+
+    def lines(self, group: list):
+        """Read a list of consecutive lines (blocks of the block and line paths)."""
+        # blocks of 16 lines: one decode call for many lines, and few enough that
+        # their frames are still in the CPU cache when the columns are built
+        # (measured: 16 to 32 lines read fastest, 1,024 as slowly as one line at
+        # a time); a block never takes the batch past ``chunk_frames``
+        nums, raws = self.nums, self.raws
         if any(r.__class__ is str for r in group):
             group = [r.encode("utf-8", "surrogateescape") if r.__class__ is str else r for r in group]
-        first = line + 1
-        line += len(group)
+        first = self.line + 1
+        self.line += len(group)
         if all(map(bytes.strip, group, itertools.repeat(_WS))):      # no blank line: the usual case
-            nums += range(first, line + 1)
+            nums += range(first, self.line + 1)
             raws += group
         else:
             for k, r in enumerate(group, first):
@@ -150,22 +209,69 @@ def chunks_of_blocks(groups: Iterable[list], header: Header, report: ReadReport 
                     nums.append(k)
                     raws.append(r)
         i = 0
+        limit = self.limit()
         while len(raws) - i >= limit:
-            yield from flush(nums[i:i + limit], raws[i:i + limit])
+            yield from self.flush(nums[i:i + limit], raws[i:i + limit])
             i += limit
-            limit = min(_LINES_PER_BLOCK, chunk_frames - len(b))
+            limit = self.limit()
         del nums[:i], raws[:i]
-    if raws:
-        yield from flush(nums, raws)
-    c = builder.finish(b)
-    report.skipped.sort(key=lambda s: s.line)
-    if c is not None:
-        yield c
-    if pending is not None:
-        pl, pe = pending
-        if not allow_truncated:
-            raise RecordingError(path, pl, None,
-                                 f"truncated last line ({pe.reason}); "
-                                 "--allow-truncated reads the frames before it")
-        report.truncated = True
-    report.complete = True
+
+    def buffer(self, buf: bytes):
+        """Read a buffer of whole lines: by the scanner, and the lines it stops at by blocks."""
+        if self.nums:                           # lines given as lists before: read them first
+            yield from self.flush(self.nums, self.raws)
+            self.nums, self.raws = [], []
+        if self.scanner is None:
+            self.scanner = FrameScanner(self.header, self.names, self.dec)
+        arr = np.frombuffer(buf, np.uint8)
+        pos, end = 0, len(buf)
+        while pos < end:
+            if self.rows() >= self.chunk_frames:
+                yield from self.full()
+            if self.pending is None:
+                self.cols.take(self.b)
+                before = self.cols.n
+                status, pos, self.line = self.scanner.scan(self.cols, buf, arr, pos, end, self.line)
+                if status == FULL:
+                    yield from self.full()
+                    continue
+                if status == END:
+                    break
+                self.after_stop = (self._AFTER_STOP if self.cols.n > before
+                                   else min(2 * self.after_stop, self._AFTER_STOP_MOST))
+            # the block and line paths: the line the scanner stopped at, and some after it
+            todo = self.after_stop
+            while todo > 0 and pos < end:
+                nums, raws = [], []
+                want = min(self.limit(), todo)
+                while len(raws) < want and pos < end:
+                    j = buf.find(b"\n", pos, end)
+                    if j < 0:
+                        j = end
+                    self.line += 1
+                    r = buf[pos:j]
+                    pos = j + 1
+                    if r.strip(_WS):
+                        nums.append(self.line)
+                        raws.append(r)
+                todo -= len(raws)
+                if raws:
+                    yield from self.flush(nums, raws)
+
+    def end(self):
+        """The last chunk, and the held-back line: a cut-off last line, or an error."""
+        if self.raws:
+            yield from self.flush(self.nums, self.raws)
+            self.nums, self.raws = [], []
+        c = self.chunk()
+        self.report.skipped.sort(key=lambda s: s.line)
+        if c is not None:
+            yield c
+        if self.pending is not None:
+            pl, pe = self.pending
+            if not self.allow_truncated:
+                raise RecordingError(self.path, pl, None,
+                                     f"truncated last line ({pe.reason}); "
+                                     "--allow-truncated reads the frames before it")
+            self.report.truncated = True
+        self.report.complete = True

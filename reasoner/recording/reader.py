@@ -2,7 +2,7 @@
 
 :func:`open_recording` reads and checks the header line and returns a
 :class:`Recording`, whose :meth:`~Recording.chunks` streams the frames
-through :func:`~.lines.chunks_of_blocks`; :func:`read_recording` reads a
+through :func:`~.lines.chunks_of_buffers`; :func:`read_recording` reads a
 whole (small) file into one chunk.
 """
 from __future__ import annotations
@@ -14,9 +14,9 @@ from typing import Iterator
 from ..records import Chunk, Header, ReadReport
 from .chunks import concat_chunks
 from .errors import RecordingError
-from .files import file_blocks, file_lines, gzip_cut_short
+from .files import file_buffers, file_lines, gzip_cut_short
 from .header import parse_header
-from .lines import chunks_of_blocks
+from .lines import chunks_of_buffers
 
 __all__ = ["Recording", "open_recording", "read_recording"]
 
@@ -89,19 +89,22 @@ class Recording:
             file (unless ``allow_truncated``).
         """
         self.report = r = ReadReport(self.path, unknown_fields=set(self._header_unknown))
-        def after_header(blocks, skip=self._header_line):
-            """The blocks without the first ``skip`` lines (the header and the blank lines before it)."""
-            for block in blocks:
-                if skip >= len(block):
-                    skip -= len(block)
-                    continue
-                yield block[skip:] if skip else block
-                skip = 0
 
-        yield from chunks_of_blocks(after_header(file_blocks(self.path, r, self.allow_truncated)), self.header,
-                                    r, start_line=self._header_line + 1, allow_truncated=self.allow_truncated,
-                                    skip_bad_frames=self.skip_bad_frames, chunk_frames=self.chunk_frames,
-                                    path=self.path)
+        def after_header(buffers, skip=self._header_line):
+            """The buffers without the first ``skip`` lines (the header and the blank lines before it)."""
+            for buf in buffers:
+                pos = 0
+                while skip and pos < len(buf):
+                    j = buf.find(b"\n", pos)
+                    pos = len(buf) if j < 0 else j + 1
+                    skip -= 1
+                if pos < len(buf):
+                    yield buf[pos:] if pos else buf
+
+        yield from chunks_of_buffers(after_header(file_buffers(self.path, r, self.allow_truncated)), self.header,
+                                     r, start_line=self._header_line + 1, allow_truncated=self.allow_truncated,
+                                     skip_bad_frames=self.skip_bad_frames, chunk_frames=self.chunk_frames,
+                                     path=self.path)
 
     def __iter__(self):
         return self.chunks()
