@@ -28,7 +28,12 @@ Measured in one run, each command in a fresh process:
   kernels) is its own, not a recording's. Target: the batch's <= 1.15 x the
   single command's.
 
-Baseline (same run): the single command's cost of a recording.
+Baseline (same run): the single command's cost of a recording; and the
+machine's own scaling for this work, without Dask: the same single command run
+in two processes at once, each on the same recordings, whose cost of a
+recording against one process alone says what two cores give here (2x on two
+free cores; less where the two share a physical core or memory bandwidth, or
+the machine is busy). The scaling target is measured against 1.7 all the same.
 """
 from __future__ import annotations
 
@@ -130,11 +135,17 @@ def _batch(folder: Path, workers: int) -> dict:
     return dict(wall=wall, ready=ready, phase=phase, n=n, frames=frames, per=per)
 
 
-def _single(paths: list[str], reps: int) -> dict:
-    r = subprocess.run([sys.executable, "-c", SINGLE, str(reps), *paths], capture_output=True, text=True)
-    if r.returncode != 0:
-        raise RuntimeError(f"the single command failed: {r.stderr[-2000:]}")
-    return json.loads(r.stdout.strip().splitlines()[-1])
+def _single(paths: list[str], reps: int, at_once: int = 1) -> list[dict]:
+    """The single command's seconds a recording, in ``at_once`` processes started together."""
+    procs = [subprocess.Popen([sys.executable, "-c", SINGLE, str(reps), *paths], stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True) for _ in range(at_once)]
+    out = []
+    for proc in procs:
+        stdout, stderr = proc.communicate()
+        if proc.returncode != 0:
+            raise RuntimeError(f"the single command failed: {stderr[-2000:]}")
+        out.append(json.loads(stdout.strip().splitlines()[-1]))
+    return out
 
 
 def run(quick: bool, seed: int = 0):
@@ -150,7 +161,8 @@ def run(quick: bool, seed: int = 0):
         best = {w: min(rs, key=lambda d: d["phase"]) for w, rs in runs.items()}
         per_frames = best[1]["per"]
         sample = sorted(per_frames)[::5]
-        single = _single(sample, 3)
+        [single] = _single(sample, 3)
+        pair = _single(sample, 3, at_once=2)
     finally:
         shutil.rmtree(folder, ignore_errors=True)
     n, frames = best[1]["n"], best[1]["frames"]
@@ -167,6 +179,11 @@ def run(quick: bool, seed: int = 0):
     rows.append([f"one vrdemo reason REC, after its start-up ({len(single)} recordings, median of 3)", "", "",
                  "", f"{mean_frames / single_cost:,.0f}", f"{single_cost * 1e3:.1f} ms", "1.00x"])
     scaling = best[1]["phase"] / best[2]["phase"]
+    shared = sum(sum(d.values()) for d in pair) / 2 / sum(single.values())
+    machine = 2 / shared
+    rows.append([f"two of that command at once, no Dask (the machine's own scaling)", "", "", "",
+                 f"{mean_frames / (single_cost * shared):,.0f}", f"{single_cost * shared * 1e3:.1f} ms",
+                 f"{shared:.2f}x"])
     whole = best[1]["wall"] / best[2]["wall"]
     cost2 = best[2]["phase"] * 2 / n / single_cost
     made_s = f"made in {made:.0f} s" if made else "cached"
@@ -175,7 +192,8 @@ def run(quick: bool, seed: int = 0):
             ["what", "whole command", "start-up", "batch phase", "frames/s", "a recording", "vs one command"],
             rows,
             [f"scaling, batch phase 1 worker / 2 workers: {scaling:.2f}x (target >= {T_SCALING}); whole "
-             f"command: {whole:.2f}x",
+             f"command: {whole:.2f}x; two single commands at once: {machine:.2f}x (this machine's own "
+             f"scaling for this work, the most 2 workers could give)",
              f"a recording: worker-seconds of the batch phase / recordings; mean recording {mean_frames:,.0f} "
              f"frames ({mean_frames / 90:.1f} s); best of {reps} runs each"])
     C.target(NAME, "batch phase, 1 worker / 2 workers" + (" (quick)" if quick else ""), f"{scaling:.2f}x",
@@ -183,7 +201,8 @@ def run(quick: bool, seed: int = 0):
     C.target(NAME, "a recording's cost, 2 workers vs one vrdemo reason", f"{cost2:.2f}x", f"<= {T_COST}x",
              cost2 <= T_COST)
     C.target(NAME, "whole command, 1 worker / 2 workers", f"{whole:.2f}x", "", None, info=True)
-    return dict(best=best, single_cost=single_cost, scaling=scaling, cost2=cost2)
+    C.target(NAME, "this machine: two single commands at once / one", f"{machine:.2f}x", "", None, info=True)
+    return dict(best=best, single_cost=single_cost, scaling=scaling, cost2=cost2, machine=machine)
 
 
 if __name__ == "__main__":

@@ -12,7 +12,11 @@ is bound to the middle step, and to the first (every step depends on it).
 Baseline, same run, same graph and query: rdflib's prepared query, result
 rows materialised, with the same time limit and RecursionError caught.
 Each (engine, query) runs in a forked child so a runaway query can be stopped.
-Target: <= 50 ms each. The seed is not used: the demonstrations are the shipped ones.
+Target: <= 50 ms each, but for the queries across demonstrations (ACROSS), which
+are measured here (INFO) and held to their target over a store of 1,000
+demonstrations (bench_store.py): on this one graph of 140 demonstrations laid end
+to end they see one demonstration of thousands of steps. The seed is not used:
+the demonstrations are the shipped ones.
 """
 from __future__ import annotations
 
@@ -24,6 +28,8 @@ import common as C
 
 NAME = "sparql"
 TARGET = 0.050
+#: The shipped queries that answer across the demonstrations of a store (docs/store.md).
+ACROSS = ("joins_per_demonstration", "join_orders", "join_durations", "join_goal_spread")
 
 
 def _child(conn, fn, runs, budget):
@@ -138,7 +144,7 @@ def run(quick: bool, seed: int = 0):
     # steps_depending_on needs ?step bound (unbound it would list every pair of
     # dependent steps): the middle step is the target; the first, on which every
     # step depends, is the worst case, measured and shown (INFO) but no target
-    jobs = [(q, shipped_query(q), {"step": mid} if q == "steps_depending_on" else None, False)
+    jobs = [(q, shipped_query(q), {"step": mid} if q == "steps_depending_on" else None, q in ACROSS)
             for q in shipped_queries()]
     jobs.append(("steps_depending_on, ?step = first step (worst case)", shipped_query("steps_depending_on"),
                  {"step": first}, True))

@@ -210,7 +210,7 @@ def test_taskgraph_in_parallel_merges_as_one_after_another(tmp_path, capsys, rec
 
 def test_the_scheduler_is_taken_from_the_environment(tmp_path, capsys, recs, cluster, monkeypatch):
     def runs(dask_scheduler):
-        prefix = dask_scheduler.task_prefixes.get("run_one")
+        prefix = dask_scheduler.task_prefixes.get("run_group")
         return 0 if prefix is None else sum(prefix.state_counts.values())
     client = distributed.Client(cluster)
     try:

@@ -65,8 +65,14 @@ DEFAULT_ENDINGS = {"frames": ".csv", "segments": ".json", "facts": ".nt", "taskg
 #: A local cluster's scheduler: no dashboard, and its HTTP server (health, metrics) on a free port, never
 #: a warning that Dask's usual port is taken.
 QUIET_SCHEDULER = {"dashboard_address": ":0", "scheduler_kwargs": {"dashboard": False}}
+#: A local cluster's workers without Dask's sampling profiler (every 10 ms) and GIL monitor (every
+#: 1 ms): both take the interpreter from the recording being reasoned, for pictures nobody looks at here.
+QUIET_WORKERS = {"distributed.worker.profile.enabled": False,
+                 "distributed.admin.system-monitor.gil.enabled": False}
 #: How long to wait for a Dask scheduler to answer.
 CONNECT_TIMEOUT = "10s"
+#: How many Dask tasks a worker gets (recordings are grouped into tasks: :func:`task_groups`).
+TASKS_PER_WORKER = 8
 #: The shipped example each worker reasons first, so that imports and first use are not a recording's time.
 WARM_UP_EXAMPLE = "screw_p1"
 
@@ -226,6 +232,21 @@ def run_one(path, job) -> Outcome:
     return Outcome(str(path), value, frames, notes, seconds=time.perf_counter() - started)
 
 
+def run_group(paths, job) -> list[Outcome]:
+    """:func:`run_one` over several recordings, one Dask task: a task costs the scheduler and the
+    command's process about a millisecond and a recording here tens of them, so tasks of one
+    recording each would keep those two busy beside the workers."""
+    return [run_one(p, job) for p in paths]
+
+
+def task_groups(n: int, workers: int) -> list[list[int]]:
+    """The recordings' indices in groups of consecutive ones, one Dask task each: about
+    :data:`TASKS_PER_WORKER` tasks a worker, so that the last ones finish close together and a
+    worker that dies loses little."""
+    size = max(1, -(-n // (max(workers, 1) * TASKS_PER_WORKER)))
+    return [list(range(i, min(i + size, n))) for i in range(0, n, size)]
+
+
 def _warm(job) -> bool:
     """``job.warm()``; whether it worked (a warm-up is worth having, not needing: a failure only costs time)."""
     from vrdemo.cli import _fewer_collections
@@ -347,7 +368,7 @@ def _client(address: str | None, n_workers: int, stack: contextlib.ExitStack):
             raise BatchError(f"{address}: no Dask scheduler answers there ({' '.join(str(e).split())[:120]}); "
                              f"start one (dask scheduler, then dask worker {address}), or leave --scheduler "
                              f"and {SCHEDULER_ENV} out to use this machine's cores") from None
-    with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES}):
+    with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES, **QUIET_WORKERS}):
         cluster = stack.enter_context(LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
                                                    silence_logs=logging.CRITICAL, **QUIET_SCHEDULER))
     return stack.enter_context(Client(cluster))
@@ -371,19 +392,22 @@ def _on_dask(job, paths, n_workers, address, order: _InOrder, progress, log, sta
         ready = time.perf_counter()
         if progress is not None and hasattr(progress, "start"):
             progress.start()
-        futures = client.map(run_one, paths, job=job_f, retries=1, pure=False)
-        index = {f.key: i for i, f in enumerate(futures)}
+        groups = task_groups(len(paths), len(workers))
+        futures = client.map(run_group, [[paths[i] for i in g] for g in groups], job=job_f, retries=1,
+                             pure=False)
+        index = {f.key: g for f, g in zip(futures, groups)}
         for fut in as_completed(futures):
-            i = index[fut.key]
+            group = index[fut.key]
             try:
-                outcome = fut.result()
+                outcomes = fut.result()
             except KilledWorker:
-                outcome = Outcome(paths[i], error=f"{paths[i]}: the worker doing it died {ALLOWED_FAILURES} "
-                                                  f"times (out of memory?); left out")
+                outcomes = [Outcome(paths[i], error=f"{paths[i]}: the worker doing it died {ALLOWED_FAILURES} "
+                                                    f"times (out of memory?); left out") for i in group]
             fut.release()
-            order.put(i, outcome)
-            if progress is not None:
-                progress(outcome)
+            for i, outcome in zip(group, outcomes):
+                order.put(i, outcome)
+                if progress is not None:
+                    progress(outcome)
         job_f.release()                           # before the workers go: no lost data to be told of
         return ready
 

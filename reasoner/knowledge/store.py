@@ -10,7 +10,7 @@ Two stores share one small interface (:class:`RdfStore`):
 :class:`LocalStore`
     a folder holding an embedded Oxigraph store (``pyoxigraph.Store(path)``,
     RocksDB files); nothing to start. Loading is staged in memory and
-    written in one bulk load by :meth:`~LocalStore.commit`. A folder another
+    written by :meth:`~LocalStore.commit`. A folder another
     process writes to is locked: opened for writing a second time it is one
     line of :class:`StoreError`, as is a folder that cannot be written.
     Queries open it read only (:meth:`LocalStore.open_read_only`), so they
@@ -361,17 +361,18 @@ class LocalStore(RdfStore):
             self.commit()
 
     def commit(self) -> None:
-        """Drop the graphs being replaced, then bulk-load every staged graph at once."""
+        """Drop the graphs being replaced, then write every staged graph."""
         store = self._writable()
         try:
             present = {g.value for g in store.named_graphs()}
             for g in sorted(self._replace & present):
                 store.remove_graph(ox.NamedNode(g))
             self._replace.clear()
-            if self._staged:
-                data = b"".join(self._staged)
-                self._staged, self._staged_size = [], 0
-                store.bulk_load(data, format=ox.RdfFormat.N_QUADS)
+            staged, self._staged, self._staged_size = self._staged, [], 0
+            for data in staged:
+                # load, not bulk_load: the same write costs about twice as long, and the store it
+                # leaves answers the shipped queries two to three times as fast (docs/store.md)
+                store.load(data, format=ox.RdfFormat.N_QUADS)
             store.flush()
         except OSError as e:
             raise StoreError(self._open_failure(e)) from None
