@@ -89,3 +89,15 @@ def online_labels(path, model):
         labels += online.push_chunk(c)[0]
     labels += online.flush()[0]
     return online, labels
+
+
+def run_cli(capsys, *argv):
+    """(exit status, stdout, stderr) of ``vrdemo argv`` in this process; a parser's refusal is an exit
+    status too."""
+    from vrdemo.cli import main
+    try:
+        code = main([str(a) for a in argv])
+    except SystemExit as e:
+        code = e.code
+    out, err = capsys.readouterr()
+    return code, out, err

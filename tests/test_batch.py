@@ -19,6 +19,7 @@ from pathlib import Path
 import pytest
 
 from vrdemo.cli import main
+from builders import run_cli as run
 from vrdemo.options import UsageError, expand_recordings
 
 distributed = pytest.importorskip("distributed")
@@ -26,15 +27,6 @@ distributed = pytest.importorskip("distributed")
 ROOT = Path(__file__).parent.parent
 EXAMPLES = ROOT / "sim" / "examples"
 SMALL = ["truss_p1", "screw_p1", "truss_p2"]          # three short recordings, one of another scene
-
-
-def run(capsys, *argv):
-    try:
-        code = main([str(a) for a in argv])
-    except SystemExit as e:
-        code = e.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def files(folder) -> dict:

@@ -15,7 +15,8 @@ from pathlib import Path
 
 import pytest
 
-from vrdemo.cli import build_parser, main
+from vrdemo.cli import build_parser
+from builders import run_cli as run
 from vrdemo.options import (Integer, Number, Progress, ProgressLine, allowed_values, option_name, options_of,
                             reference)
 
@@ -25,16 +26,6 @@ EX = str(EXAMPLES / "truss_p1.jsonl.gz")
 SCREW = str(EXAMPLES / "screw_p1.jsonl.gz")
 DOCS = ROOT / "docs" / "cli.md"
 HUGE = str(10 ** 30)
-
-
-def run(capsys, *argv):
-    """(exit status, stdout, stderr) of ``vrdemo argv``; a parser's refusal is an exit status too."""
-    try:
-        code = main([str(a) for a in argv])
-    except SystemExit as e:
-        code = e.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def frames_of(path) -> int:

@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 from bag_writer import BASE_NS, KINDS, fixed_rate, map_text, write_bag
-from vrdemo.cli import main
+from builders import run_cli as run
 from vrdemo.interop.bags import BagError, frames_from_messages, import_bag, read_bag, slerp
 from vrdemo.interop.rig import RigError, load_rig, parse_rig
 
@@ -31,15 +31,6 @@ PARTS = ("node_1", "rod_1", "rod_2")
 ROUND_TRIPS = {"ros1": (2, 1), "sqlite3": (2, 1), "mcap": (2, 1), "mcap-person-7": (7, 1)}
 #: How far apart a segment's boundaries may be in the two recordings, in frames of 90 Hz.
 BOUNDARY_FRAMES = 2
-
-
-def run(capsys, *argv):
-    try:
-        code = main([str(a) for a in argv])
-    except SystemExit as e:
-        code = e.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def assert_one_error(code, err, *words):

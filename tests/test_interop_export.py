@@ -14,18 +14,10 @@ import numpy as np
 import pytest
 
 from vrdemo.cli import main
+from builders import run_cli as run
 
 ROOT = Path(__file__).parent.parent
 EXAMPLE = ROOT / "sim" / "examples" / "truss_p1.jsonl.gz"
-
-
-def run(capsys, *argv):
-    try:
-        code = main([str(a) for a in argv])
-    except SystemExit as e:
-        code = e.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def files_in(folder):

@@ -22,6 +22,7 @@ from pathlib import Path
 import pytest
 
 from vrdemo.cli import main
+from builders import run_cli as run
 from vrdemo.reasoner.knowledge.sparql import run_query, shipped_queries, shipped_query
 from vrdemo.reasoner.knowledge.store import (ENV_PASSWORD, ENV_TOKEN, ENV_USER, EndpointStore, LocalStore,
                                              StoreError, demonstration_of, graph_iri, read_rdf_source)
@@ -33,16 +34,6 @@ DEMOS = ("truss_p2", "truss_minimal_p2")
 #: Cross-demonstration queries (the others ask about one plan).
 MERGED = ("joins_per_demonstration", "join_orders", "join_durations", "join_goal_spread")
 SECRET = "s3cr3t-Pa55word"
-
-
-def run(capsys, *argv):
-    """(exit status, stdout, stderr) of ``vrdemo argv`` in this process."""
-    try:
-        code = main([str(a) for a in argv])
-    except SystemExit as e:
-        code = e.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def one_error(code, err, *words):
