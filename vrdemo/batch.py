@@ -232,6 +232,10 @@ def run_one(path, job) -> Outcome:
     return Outcome(str(path), value, frames, notes, seconds=time.perf_counter() - started)
 
 
+def _the_job(job):
+    return job
+
+
 def run_group(paths, job) -> list[Outcome]:
     """:func:`run_one` over several recordings, one Dask task: a task costs the scheduler and the
     command's process about a millisecond and a recording here tens of them, so tasks of one
@@ -379,7 +383,10 @@ def _on_dask(job, paths, n_workers, address, order: _InOrder, progress, log, sta
     from distributed.scheduler import KilledWorker
     with contextlib.ExitStack() as stack:
         client = _client(address, n_workers, stack)
-        [job_f] = client.scatter([job], broadcast=True, hash=False)
+        # the job as a task's result, not scattered data: when the worker holding it dies, the
+        # scheduler computes it again (scattered data would be lost, and with it the batch)
+        job_f = client.submit(_the_job, job, pure=False)
+        client.replicate([job_f])
         workers = list(client.scheduler_info()["workers"])
         where = address or "this machine"
         try:                                      # imports and first use on every worker, before the clock

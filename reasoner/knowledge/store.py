@@ -48,7 +48,8 @@ from .facts import resource_iri
 from .namespace import BASE, DATA
 
 __all__ = ["StoreError", "RdfStore", "LocalStore", "EndpointStore", "RdfSource", "graph_iri", "demonstration_of",
-           "read_rdf_source", "check_store_folder", "Stored", "gather_sources", "store_demonstrations", "RDF_FORMATS", "ENV_USER", "ENV_PASSWORD", "ENV_TOKEN"]
+           "read_rdf_source", "check_store_folder", "Stored", "gather_sources", "store_demonstrations",
+           "RDF_FORMATS", "ENV_USER", "ENV_PASSWORD", "ENV_TOKEN"]
 
 #: The environment variables an endpoint's credentials come from (HTTP Basic, or a bearer token).
 ENV_USER, ENV_PASSWORD, ENV_TOKEN = "VRDEMO_ENDPOINT_USER", "VRDEMO_ENDPOINT_PASSWORD", "VRDEMO_ENDPOINT_TOKEN"
