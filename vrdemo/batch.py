@@ -42,8 +42,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
-from vrdemo.options import (STDOUT, ProgressLine, SchedulerAddress, UsageError, detail, quiet, say,
-                            want_progress)
+from vrdemo.options import (STDOUT, ProgressLine, SchedulerAddress, UsageError, detail, fewer_collections,
+                            quiet, say, want_progress)
 from vrdemo.reasoner.errors import VrdemoError
 
 __all__ = ["SCHEDULER_ENV", "ALLOWED_FAILURES", "EXIT_SOME_FAILED", "OUTPUT_NAMES", "BatchError", "Outcome",
@@ -219,10 +219,9 @@ def error_line(e: BaseException, path) -> str | None:
 
 def run_one(path, job) -> Outcome:
     """``job(path)`` as an :class:`Outcome`; what a worker runs for each recording."""
-    from vrdemo.cli import _fewer_collections
     started = time.perf_counter()
     try:
-        with _fewer_collections():
+        with fewer_collections():
             value, frames, notes = job(path)
     except Exception as e:  # noqa: BLE001 - the recording's own errors are its outcome; the rest are raised
         said = error_line(e, path)
@@ -253,9 +252,8 @@ def task_groups(n: int, workers: int) -> list[list[int]]:
 
 def _warm(job) -> bool:
     """``job.warm()``; whether it worked (a warm-up is worth having, not needing: a failure only costs time)."""
-    from vrdemo.cli import _fewer_collections
     try:
-        with _fewer_collections():
+        with fewer_collections():
             job.warm()
     except Exception:  # noqa: BLE001 - e.g. an install without the shipped examples
         return False

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import gc
 import json
 import re
 import sys
@@ -18,6 +17,7 @@ import time
 from pathlib import Path
 
 from vrdemo.options import (SEED, STDOUT, Integer, Parser, Progress, ProgressLine, SubParser, UsageError,
+                            fewer_collections,
                             add_command, check_output, detail, expand_recordings, one_to_stdout, output_file,
                             quiet, read_text, say, verbose, want_progress)
 from vrdemo.reasoner.errors import VrdemoError
@@ -657,25 +657,6 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
-@contextlib.contextmanager
-def _fewer_collections(gen0: int = 100_000):
-    """CPython's cycle collector less often while a command runs (restored after).
-
-    Reading a recording makes millions of short-lived tuples; with the default
-    threshold (700 new containers) the collector ran about 1,300 times over a
-    one-hour recording and took 15 to 20 % of ``vrdemo reason``. Garbage
-    without cycles is freed by reference counting as before, and cycles are
-    still collected, only less often.
-    """
-    old = gc.get_threshold()
-    gc.set_threshold(max(gen0, old[0]), *old[1:])
-    try:
-        yield
-    finally:
-        gc.set_threshold(*old)
-
-
-
 def _missing_simulator(e: ModuleNotFoundError, command: str) -> bool:
     """Whether ``e`` is a module the simulator needs and the reasoner does not (then it is said in one line)."""
     top = (e.name or "").split(".")[0]
@@ -690,7 +671,7 @@ def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        with _fewer_collections():
+        with fewer_collections():
             return int(args.func(args) or 0)
     except ModuleNotFoundError as e:
         if _missing_simulator(e, args.command):

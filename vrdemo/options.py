@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import gc
 import glob
 import math
 import os
@@ -24,7 +25,8 @@ __all__ = ["UsageError", "HelpFormatter", "Parser", "SubParser", "add_command", 
            "Integer", "Number", "SchedulerAddress", "SEED", "MAX_SEED", "STDOUT", "Progress", "ProgressLine",
            "want_progress", "add_batch",
            "quiet", "verbose", "say", "detail", "check_output", "one_to_stdout", "output_file",
-           "expand_recordings", "expand_inputs", "is_pattern", "RECORDING_ENDINGS", "read_text", "allowed_values", "reference"]
+           "expand_recordings", "expand_inputs", "fewer_collections", "is_pattern", "RECORDING_ENDINGS", "read_text",
+           "allowed_values", "reference"]
 
 #: The file name that means standard output, for outputs that are text.
 STDOUT = "-"
@@ -539,6 +541,26 @@ def reference(parser) -> str:
                          f"| {_cell(text)} |")
         lines.append("")
     return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------- running
+
+@contextlib.contextmanager
+def fewer_collections(gen0: int = 100_000):
+    """CPython's cycle collector less often while a command runs (restored after).
+
+    Reading a recording makes millions of short-lived tuples; with the default
+    threshold (700 new containers) the collector ran about 1,300 times over a
+    one-hour recording and took 15 to 20 % of ``vrdemo reason``. Garbage
+    without cycles is freed by reference counting as before, and cycles are
+    still collected, only less often.
+    """
+    old = gc.get_threshold()
+    gc.set_threshold(max(gen0, old[0]), *old[1:])
+    try:
+        yield
+    finally:
+        gc.set_threshold(*old)
 
 
 if __name__ == "__main__":          # python3 -m vrdemo.options > docs/cli.md
