@@ -1,29 +1,37 @@
-"""Online recognition: one frame in, labels and finished segments out.
+"""Recognition after the attributes, one object for a file and a stream; the online recogniser.
 
-The streaming counterpart of :func:`~.pipeline.reason`, for a recogniser
-running beside a headset or a robot: attributes (streaming form), the
-compiled trees (table look-ups), the onset refinement and the segmenter,
-one frame at a time. A frame's labels come out ``speed_window / 2 +
-onset_max_back`` seconds after it went in: the centred speed window needs
-that much of the future, and a movement's first frames are only known to be
-its onset once the movement is recognised. The labels, the hand attributes
-(as the attribute stage made them), which labels the onset stage refined and
-the segments are the same as :func:`~.pipeline.reason` gives for the whole
-recording.
+:class:`Recogniser` runs the stages after the attributes (the compiled
+trees, the onset refinement, the pair's Moving, the segmenter) over chunks
+of attributes (:func:`~.pipeline.reason` feeds a whole recording so) or
+one frame at a time (:class:`OnlineRecogniser`, beside a headset or a
+robot: the attributes' streaming form, then the same object). A frame's
+labels come out ``speed_window / 2 + onset_max_back`` seconds (and a frame)
+after it went in (:attr:`OnlineRecogniser.lookahead_s`): the centred speed
+window needs that much of the future, and a movement's first frames are only
+known to be its onset once the movement is recognised. The labels, the hand
+attributes (as the attribute stage made them), which labels the onset stage
+refined and the segments are the same either way (tests/test_online.py).
 """
 from __future__ import annotations
 
 from collections import deque
+from dataclasses import replace
 from typing import NamedTuple
 
+import numpy as np
+
 from .attributes import FrameInput, StreamingAttributes, frame_inputs
-from .onsets import OnsetRefiner, moving_of, pair_moving
-from .pipeline import REFINED_BY
-from .records import Chunk, Header, Segment
+from .onsets import OnsetRefiner, hand_attributes, moving_of, pair_moving
+from .records import Attributes, Chunk, Header, Segment
 from .segments import Segmenter
 from .tree import ActivityModel, both_code, hand_code
 
-__all__ = ["OnlineRecogniser", "FrameLabels", "FrameInput"]
+__all__ = ["Recogniser", "OnlineRecogniser", "FrameLabels", "FrameInput", "REFINED_BY"]
+
+#: The stage that may give a frame another label than the definitions give its attributes (the
+#: trees' label), per kind of channel: where a hand's movement begins and ends (:mod:`.onsets`), and
+#: so where the pair moves.
+REFINED_BY = {"hand": "onsets", "both": "onsets"}
 
 
 class FrameLabels(NamedTuple):
@@ -52,50 +60,70 @@ class FrameLabels(NamedTuple):
 _labels = tuple.__new__
 
 
-class OnlineRecogniser:
-    """Streaming attributes, trees, onsets and segments of one recording, frame by frame.
+class Recogniser:
+    """The stages after the attributes, for a file and for a stream: trees, onsets, the pair, segments.
 
-    ``min_frames`` > 1 smooths the segments as :func:`~.pipeline.reason`
-    does (each segment then comes out up to that many frames later).
-
-    >>> import numpy as np
-    >>> from vrdemo.reasoner.tree import load_model
-    >>> from vrdemo.reasoner.records import Header, ObjectSpec
-    >>> from vrdemo.reasoner.rules import load_rules
-    >>> header = Header(90.0, ("left", "right"), (ObjectSpec("rod_1", "rod", (0.02, 0.02, 0.3)),))
-    >>> rec = OnlineRecogniser(header, load_model(None, load_rules()))
-    >>> hands, upright = np.array([[0.0, 0.0, 1.0], [0.3, 0.0, 1.0]]), np.tile([0.0, 0.0, 0.0, 1.0], (2, 1))
-    >>> rod = np.array([[0.5, 0.0, 0.8]])
-    >>> out = [rec.push(FrameInput(i / 90, hands, upright, (0, 0), rod, upright[:1])) for i in range(270)]
-    >>> labels, segments = rec.flush()
-    >>> sum(len(lab) for lab, _ in out), len(labels)      # a frame comes out 50 frames after it went in
-    (220, 50)
-    >>> labels[-1].hands, [(s.channel, s.activity, s.frames) for s in segments]
-    (('Idle', 'Idle'), [('left', 'Idle', 270), ('right', 'Idle', 270)])
+    One object, two ways in on the same state: :meth:`push_chunk` takes a
+    chunk of attributes (the batch pipeline, :func:`~.pipeline.reason`, feeds
+    a recording this way, the stages compiled over whole chunks) and
+    :meth:`push_frame` one frame's (the online recogniser). Either way a
+    frame comes out once its labels are final: the onset stage may give a
+    movement's first frames back (``onset_max_back`` frames), so a frame
+    waits for that many after it. Each frame comes out with the trees'
+    codes (the definitions' labels of its attributes) beside the final ones;
+    where they differ, the onset stage decided (:data:`~.pipeline.REFINED_BY`).
+    ``min_frames`` > 1 smooths the segments (each then comes out up to that
+    many frames later).
     """
 
     def __init__(self, header: Header, model: ActivityModel, min_frames: int = 1):
-        self.attrs = StreamingAttributes(header, model.rules.thresholds)
-        self.seg = Segmenter(model.classes, header.hands, tuple(o.id for o in header.objects),
-                             min_frames)
+        self.model = model
+        H = len(header.hands)
+        self.seg = Segmenter(model.classes, header.hands, tuple(o.id for o in header.objects), min_frames)
+        self.onsets = OnsetRefiner.from_rules(model.rules, model.classes, header.rate_hz, H)
+        self.moves = moving_of(model.rules, model.classes)
         self.hand_table = model.code_tables["hand"].tolist()
         self.both_table = model.code_tables["both"].tolist()
         self.names = model.classes + [None]     # code -1 (no activity) picks None
-        self.onsets = OnsetRefiner.from_rules(model.rules, model.classes, header.rate_hz, len(header.hands))
         self.held: deque = deque()        # frames waiting for their onset decision, with the trees' codes
-        self.moves = moving_of(model.rules, model.classes)
+        self._final_c = np.zeros((0, H), np.int64)   # refined hand codes of the held chunks' first frames
 
-    @property
-    def snaps(self) -> list[dict]:
-        """The joins so far, as :attr:`~.pipeline.ReasonResult.snaps` gives them: each ``t``,
-        ``frame``, ``connectors`` and ``derived`` (from the connector mechanism, where the
-        recording logs no snap events)."""
-        return list(self.attrs.engine.snaps)
+    # --- a chunk at a time (the batch pipeline) --------------------------------------------------
 
-    @property
-    def withdrawn(self) -> list[dict]:
-        """The joins derived before the recording's first snap event, withdrawn there."""
-        return list(self.attrs.engine.withdrawn)
+    def push_chunk(self, a: Attributes | None) -> tuple[list[tuple], list[Segment]]:
+        """A chunk of attributes (None: the recording has ended): the chunks now final, each ``(attributes,
+        hand codes, two-hand codes, the trees' hand codes, the trees' two-hand codes)``, and the
+        segments that ended.
+
+        The attributes come out as the attribute stage made them; where the
+        onset stage gave a hand's frame another label, the hand codes differ
+        from the trees', and the two-hand code is the trees' for the pair's
+        Moving as the hands' labels have it (:func:`.onsets.pair_moving`).
+        """
+        model, onsets = self.model, self.onsets
+        if a is not None:
+            hc, bc = model.label_codes(a)
+            self.held.append((a, hc, bc))
+            c, _ = onsets.push_chunk(hc, a.edge_speed, a.edge_angular, hand_attributes(a))
+        else:                                  # every frame is final
+            c, _ = onsets.flush()
+        self._final_c = final_c = np.concatenate([self._final_c, c])
+        out, segs = [], []
+        while self.held and len(final_c) >= len(self.held[0][0]):
+            a0, hd, bd = self.held.popleft()
+            n = len(a0)
+            c = final_c[:n]
+            paired = replace(a0, both_moving=pair_moving(c, a0.moving, self.moves))   # for the label, not written
+            both = model.label_codes(paired)[1]
+            out.append((a0, c, both, hd, bd.astype(np.int16)))
+            segs += self.seg.push_chunk(a0.t, c, both, a0.in_hand, a0.acted_on)
+            final_c = final_c[n:]
+        self._final_c = final_c
+        if a is None:
+            segs += self.seg.flush()
+        return out, segs
+
+    # --- a frame at a time (the stream) ----------------------------------------------------------
 
     def _codes(self, a):
         mv, ih, ao, cl = rows = a.moving, a.in_hand, a.acted_on, a.closed
@@ -119,7 +147,9 @@ class OnlineRecogniser:
         return _labels(FrameLabels, (a.line, a.t, tuple([names[c] for c in hc]), names[bc],
                                      a.moving, a.in_hand, a.acted_on, a.closed, refined)), segs
 
-    def _run(self, attrs, flush: bool):
+    def push_frames(self, attrs, flush: bool = False) -> tuple[list[FrameLabels], list[Segment]]:
+        """Frames' attributes (:class:`~.attributes.FrameAttributes`, in order; ``flush``: the recording
+        has ended): the labels of the frames now final, and the segments that ended."""
         labels, segs = [], []
         if not attrs and not flush:
             return labels, segs
@@ -137,11 +167,71 @@ class OnlineRecogniser:
             lab, s = self._finish(*self.held.popleft(), codes)
             labels.append(lab)
             segs += s
+        if flush:
+            segs += self.seg.flush()
         return labels, segs
+
+
+class OnlineRecogniser:
+    """Streaming attributes and the :class:`Recogniser` of one recording, frame by frame.
+
+    ``min_frames`` > 1 smooths the segments as :func:`~.pipeline.reason`
+    does (each segment then comes out up to that many frames later).
+
+    >>> import numpy as np
+    >>> from vrdemo.reasoner.tree import load_model
+    >>> from vrdemo.reasoner.records import Header, ObjectSpec
+    >>> from vrdemo.reasoner.rules import load_rules
+    >>> header = Header(90.0, ("left", "right"), (ObjectSpec("rod_1", "rod", (0.02, 0.02, 0.3)),))
+    >>> rec = OnlineRecogniser(header, load_model(None, load_rules()))
+    >>> hands, upright = np.array([[0.0, 0.0, 1.0], [0.3, 0.0, 1.0]]), np.tile([0.0, 0.0, 0.0, 1.0], (2, 1))
+    >>> rod = np.array([[0.5, 0.0, 0.8]])
+    >>> out = [rec.push(FrameInput(i / 90, hands, upright, (0, 0), rod, upright[:1])) for i in range(270)]
+    >>> labels, segments = rec.flush()
+    >>> sum(len(lab) for lab, _ in out), len(labels), round(rec.lookahead_s * 90)   # 50 frames behind
+    (220, 50, 50)
+    >>> labels[-1].hands, [(s.channel, s.activity, s.frames) for s in segments]
+    (('Idle', 'Idle'), [('left', 'Idle', 270), ('right', 'Idle', 270)])
+    """
+
+    def __init__(self, header: Header, model: ActivityModel, min_frames: int = 1):
+        self.attrs = StreamingAttributes(header, model.rules.thresholds)
+        self.stages = Recogniser(header, model, min_frames)
+        self.rate_hz = header.rate_hz
+        self.pushed = 0                   # frames pushed, and frames whose labels are out
+        self.labelled = 0
+
+    @property
+    def pending_frames(self) -> int:
+        """Frames pushed whose labels are not out yet."""
+        return self.pushed - self.labelled
+
+    @property
+    def lookahead_s(self) -> float:
+        """How long after a frame (in the recording's time) its labels come out, at most: the centred
+        speed window's half (the attributes wait for the frames after it), the onset stage's walk
+        back (``onset_max_back`` frames), and the frame that completes the window. Segments come
+        ``min_frames`` frames later still."""
+        return self.attrs.half_w + (self.stages.onsets.max_back + 1) / self.rate_hz
+
+    @property
+    def snaps(self) -> list[dict]:
+        """The joins so far, as :attr:`~.pipeline.ReasonResult.snaps` gives them: each ``t``,
+        ``frame``, ``connectors`` and ``derived`` (from the connector mechanism, where the
+        recording logs no snap events)."""
+        return list(self.attrs.engine.snaps)
+
+    @property
+    def withdrawn(self) -> list[dict]:
+        """The joins derived before the recording's first snap event, withdrawn there."""
+        return list(self.attrs.engine.withdrawn)
 
     def push(self, frame: FrameInput) -> tuple[list[FrameLabels], list[Segment]]:
         """One frame in; the labels of the frames now known and the segments that ended."""
-        return self._run(self.attrs.push(frame), flush=False)
+        self.pushed += 1
+        labels, segs = self.stages.push_frames(self.attrs.push(frame))
+        self.labelled += len(labels)
+        return labels, segs
 
     def push_chunk(self, chunk: Chunk) -> tuple[list[FrameLabels], list[Segment]]:
         """Every frame of a recording's chunk, one after the other (a recording replayed online)."""
@@ -154,6 +244,6 @@ class OnlineRecogniser:
 
     def flush(self) -> tuple[list[FrameLabels], list[Segment]]:
         """The recording has ended: the labels and segments still held back."""
-        labels, segs = self._run(self.attrs.flush(), flush=True)
-        segs += self.seg.flush()
+        labels, segs = self.stages.push_frames(self.attrs.flush(), flush=True)
+        self.labelled += len(labels)
         return labels, segs

@@ -1,11 +1,10 @@
 """One pass over a recording: read, attributes, tree, onsets, segments, and the outputs.
 
-The batch form of the stages, chunk by chunk: the attributes
-(:func:`~.attributes.compute_attributes`), the trees' labels
-(:meth:`~.model.ActivityModel.label_codes`), the onsets
-(:class:`~.onsets.OnsetRefiner`) and the segments
-(:class:`~.segments.Segmenter`). The online recogniser
-(:mod:`.online`) runs the same stages one frame at a time. The recording is
+The batch form, chunk by chunk: the attributes
+(:func:`~.attributes.compute_attributes`), then the one
+:class:`~.online.Recogniser` of the stages after them (the trees' labels,
+the onsets, the segments) fed those chunks; the online recogniser feeds the
+same object one frame at a time. The recording is
 streamed (memory stays bounded however long it is); only per-frame activity
 codes and object indices (a few bytes a frame) are kept, for the result.
 
@@ -19,7 +18,7 @@ from __future__ import annotations
 
 import csv
 from collections import deque
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from itertools import chain
 from pathlib import Path
 
@@ -27,19 +26,13 @@ import numpy as np
 
 from .atomic import AtomicFile
 from .attributes import AttributeEngine, compute_attributes
-from .onsets import OnsetRefiner, hand_attributes, moving_of, pair_moving
+from .online import REFINED_BY, Recogniser
 from .tree import ActivityModel
 from .recording import open_recording
 from .records import Header, ReadReport, Segment
-from .segments import Segmenter, sort_segments
+from .segments import sort_segments
 
 __all__ = ["ReasonResult", "reason", "FRAME_COLUMNS", "REFINED_BY", "recording_id"]
-
-#: The stage that may give a frame another label than the definitions give its attributes (the
-#: trees' label), per kind of channel: where a hand's movement begins and ends (:mod:`.onsets`), and
-#: so where the pair moves.
-REFINED_BY = {"hand": "onsets", "both": "onsets"}
-
 
 def recording_id(path) -> str:
     """A recording's name in the facts and task graph IRIs: its file name up to the first dot.
@@ -181,7 +174,7 @@ def reason(path, model: ActivityModel, *, allow_truncated: bool = False,
     has_truth = False
     names = model.classes + [None]
     sink = _FramesCsv(frames_csv, header, model.classes) if frames_csv else None
-    segmenter = Segmenter(model.classes, header.hands, tuple(o.id for o in header.objects), min_frames)
+    stages = Recogniser(header, model, min_frames)
     segments: list[Segment] = []
 
     def chunks():
@@ -192,26 +185,27 @@ def reason(path, model: ActivityModel, *, allow_truncated: bool = False,
     def labelled():
         nonlocal has_truth
         done = 0
-        attrs = compute_attributes(header, chunks(), rules.thresholds, engine)
-        for a, hc, bc, hd, bd in _refined(attrs, model, header):
-            tr = truth_q.popleft()
-            has_truth = has_truth or any(x is not None for x in tr)
-            truth_all.extend(tr)
-            acc["t"].append(a.t)
-            acc["line"].append(a.line)
-            acc["hand"].append(hc.astype(np.int16))
-            acc["both"].append(bc)
-            acc["hand_defined"].append(hd.astype(np.int16))
-            acc["both_defined"].append(bd.astype(np.int16))
-            acc["in_hand"].append(a.in_hand.astype(np.int16))
-            acc["acted"].append(a.acted_on.astype(np.int16))
-            segments.extend(segmenter.push_chunk(a.t, hc, bc, a.in_hand, a.acted_on))
-            if sink is not None:
-                sink.write(a, hc, bc, hd, bd)
-            done += len(a)
-            if progress is not None:
-                progress(done)
-            yield a, hc, bc, hd, bd
+        for a in chain(compute_attributes(header, chunks(), rules.thresholds, engine), [None]):
+            final, segs = stages.push_chunk(a)       # None: the recording has ended
+            segments.extend(segs)
+            for a0, hc, bc, hd, bd in final:
+                tr = truth_q.popleft()
+                has_truth = has_truth or any(x is not None for x in tr)
+                truth_all.extend(tr)
+                acc["t"].append(a0.t)
+                acc["line"].append(a0.line)
+                acc["hand"].append(hc.astype(np.int16))
+                acc["both"].append(bc)
+                acc["hand_defined"].append(hd.astype(np.int16))
+                acc["both_defined"].append(bd.astype(np.int16))
+                acc["in_hand"].append(a0.in_hand.astype(np.int16))
+                acc["acted"].append(a0.acted_on.astype(np.int16))
+                if sink is not None:
+                    sink.write(a0, hc, bc, hd, bd)
+                done += len(a0)
+                if progress is not None:
+                    progress(done)
+                yield a0, hc, bc, hd, bd
 
     def finish() -> ReasonResult:
         if acc["t"]:
@@ -221,7 +215,7 @@ def reason(path, model: ActivityModel, *, allow_truncated: bool = False,
                    "both_defined": np.zeros(0, np.int16),
                    **{k: np.zeros((0, H), np.int16) for k in ("hand", "in_hand", "acted", "hand_defined")}}
         t, hand, both, ih, ao = cat["t"], cat["hand"], cat["both"], cat["in_hand"], cat["acted"]
-        segs = sort_segments(segments + segmenter.flush(), header.hands)
+        segs = sort_segments(segments, header.hands)
         truth = None
         if has_truth:
             # the reader hands out one dict per distinct truth value, repeated
@@ -282,38 +276,3 @@ def reason(path, model: ActivityModel, *, allow_truncated: bool = False,
         if sink is not None:
             sink.w.abort()
     return result
-
-
-def _refined(attrs, model: ActivityModel, header: Header):
-    """Attribute chunks with their labels, each held back until it is final: ``(attributes, hand
-    codes, two-hand codes, the trees' hand codes, the trees' two-hand codes)``.
-
-    The trees' codes are the labels the definitions give the attributes. A
-    movement recognised at the start of one chunk may give its onset frames
-    back into the end of the chunk before (:class:`.onsets.OnsetRefiner`), so
-    a chunk is yielded once its frames are final: ``onset_max_back`` seconds
-    of frames follow it. The attributes come out as the attribute stage made
-    them; where the onset stage gave a hand's frame another label, the hand
-    codes differ from the trees', and the two-hand code is the trees' for the
-    pair's Moving as the hands' labels have it (:func:`.onsets.pair_moving`).
-    """
-    H = len(header.hands)
-    onsets = OnsetRefiner.from_rules(model.rules, model.classes, header.rate_hz, H)
-    moves = moving_of(model.rules, model.classes)
-    pending: deque = deque()                   # attributes not final yet, with the trees' codes
-    final_c = np.zeros((0, H), np.int64)       # refined hand codes of their first frames
-    for a in chain(attrs, [None]):
-        if a is not None:
-            hc, bc = model.label_codes(a)
-            pending.append((a, hc, bc))
-            c, _ = onsets.push_chunk(hc, a.edge_speed, a.edge_angular, hand_attributes(a))
-        else:                                  # the recording has ended: every frame is final
-            c, _ = onsets.flush()
-        final_c = np.concatenate([final_c, c])
-        while pending and len(final_c) >= len(pending[0][0]):
-            a0, hd, bd = pending.popleft()
-            n = len(a0)
-            c = final_c[:n]
-            paired = replace(a0, both_moving=pair_moving(c, a0.moving, moves))   # for the label, not written
-            yield a0, c, model.label_codes(paired)[1], hd, bd.astype(np.int16)
-            final_c = final_c[n:]

@@ -185,15 +185,15 @@ def test_packaged_model_is_what_the_shipped_examples_teach():
 
 
 def test_the_three_codings_of_an_attribute_combination_agree():
-    # the batch codes (frame_codes), the streaming codes (OnlineRecogniser._codes)
+    # the batch codes (frame_codes), the streaming codes (Recogniser._codes)
     # and the rules' values (code_of / values_of, all through codes.BIT) put each feature
     # on the same bit, for all 16 combinations of each scope
     from vrdemo.reasoner.attributes import FrameAttributes
     from vrdemo.reasoner.tree import code_of, values_of
-    from vrdemo.reasoner.online import OnlineRecogniser
+    from vrdemo.reasoner.online import Recogniser
     bits = [[(c >> k) & 1 for k in (3, 2, 1, 0)] for c in range(16)]
     m = load_model(None, RULES)
-    on = OnlineRecogniser.__new__(OnlineRecogniser)
+    on = Recogniser.__new__(Recogniser)
     on.hand_table, on.both_table = list(range(16)), list(range(16))
     a = attrs([b[0] for b in bits], [0 if b[1] else -1 for b in bits], [0 if b[2] else -1 for b in bits],
               [b[3] for b in bits], both={"valid": [True] * 16, "moving": [b[0] == 1 for b in bits],

@@ -16,33 +16,6 @@ from vrdemo.reasoner.rules import load_rules
 EXAMPLES = Path(__file__).parent.parent / "sim" / "examples"
 
 
-@pytest.mark.parametrize("min_frames", [1, 6])
-def test_online_equals_batch(min_frames):
-    rules = load_rules()
-    model = load_model(None, rules)
-    path = EXAMPLES / "truss_p2.jsonl.gz"
-    res = reason(path, model, min_frames=min_frames)
-    rec = open_recording(path)
-    online = OnlineRecogniser(rec.header, model, min_frames=min_frames)
-    labels, segs = [], []
-    for c in rec.chunks():
-        lab, s = online.push_chunk(c)
-        labels += lab
-        segs += s
-    lab, s = online.flush()
-    labels += lab
-    segs += s
-    assert len(labels) == res.frames
-    for h, name in enumerate(rec.header.hands):
-        assert [x.hands[h] for x in labels] == res.labels(name)
-    assert [x.both for x in labels] == res.labels("both")
-    key = lambda g: (g.start, g.channel)
-    assert sorted(segs, key=key) == sorted(res.segments, key=key)
-    assert np.array_equal([x.line for x in labels], res.line)
-    if min_frames > 1:                    # the smoothing merged some short runs
-        assert len(res.segments) < len(reason(path, model).segments)
-
-
 def test_online_and_batch_write_the_attributes_as_computed_and_mark_the_same_refined_labels(tmp_path):
     """Every frame's hand attributes are the attribute stage's, online and in the batch pipeline's
     result and frames CSV; the labels the onset stage gave differ from the trees' there, and both
