@@ -16,7 +16,7 @@ from vrdemo.reasoner.records import ReadReport
 
 def test_the_public_names_stay_where_importers_find_them():
     assert set(R.__all__) == {"RecordingError", "Recording", "open_recording", "read_recording",
-                              "parse_header", "iter_chunks", "concat_chunks"}
+                              "parse_header", "iter_chunks", "concat_chunks", "LineReader"}
     assert all(callable(getattr(R, n)) for n in R.__all__)
     assert issubclass(R.RecordingError, VrdemoError) and issubclass(R.RecordingError, ValueError)
 

@@ -11,7 +11,8 @@ left-out object poses carried forward. Every break of the format raises
 Layers
 ------
 * :func:`parse_header` and :func:`iter_chunks` work on already-read values
-  (a dict, an iterable of lines) and never touch the file system.
+  (a dict, an iterable of lines) and never touch the file system;
+  :class:`LineReader` takes lines as they arrive (a live session).
 * :func:`open_recording` and :func:`read_recording` open a file and feed
   those.
 
@@ -45,8 +46,8 @@ from __future__ import annotations
 from .chunks import concat_chunks
 from .errors import RecordingError
 from .header import parse_header
-from .lines import iter_chunks
+from .lines import LineReader, iter_chunks
 from .reader import Recording, open_recording, read_recording
 
 __all__ = ["RecordingError", "Recording", "open_recording", "read_recording",
-           "parse_header", "iter_chunks", "concat_chunks"]
+           "parse_header", "iter_chunks", "concat_chunks", "LineReader"]

@@ -206,21 +206,73 @@ class ChunkBuilder:
                 n = len(t)
 
         # normalise, forward fill, convert axes --------------------------------
-        hquat = hquat / hn[..., None]
         if mask is not None and not mask.all():
             kernels.forward_fill(opos, oquat, mask, self.carry_pos, self.carry_quat)
-        if O:
-            self.carry_pos = opos[-1].copy()
-            self.carry_quat = oquat[-1].copy()
-        if self.unity:
-            hpos, opos = unity_to_flu(hpos), unity_to_flu(opos)
-            hquat, oquat = unity_quat_to_flu(hquat), unity_quat_to_flu(oquat)
-        self.report.frames += n
+        hpos, hquat, opos, oquat = self._delivered(hpos, hquat / hn[..., None], opos, oquat)
         return Chunk(line=np.array(lines, dtype=np.int64), t=np.array(t, dtype=np.float64),
                      hand_pos=np.ascontiguousarray(hpos), hand_quat=np.ascontiguousarray(hquat),
                      grip=grip.astype(np.int8),
                      obj_pos=np.ascontiguousarray(opos), obj_quat=np.ascontiguousarray(oquat),
                      held=held, contacts=contacts, connectable=connectable, events=events, truth=truth)
+
+    def _delivered(self, hpos, hquat, opos, oquat):
+        """Rows about to be delivered (quaternions normalised, every pose filled): the last carried to
+        the next chunk, the axes converted, counted in the report."""
+        if self.O:
+            self.carry_pos = opos[-1].copy()
+            self.carry_quat = oquat[-1].copy()
+        if self.unity:
+            hpos, opos = unity_to_flu(hpos), unity_to_flu(opos)
+            hquat, oquat = unity_quat_to_flu(hquat), unity_quat_to_flu(oquat)
+        self.report.frames += len(hpos)
+        return hpos, hquat, opos, oquat
+
+    def finish_one(self, b: Batch):
+        """The one frame of a batch of one line, as :meth:`finish` makes it, without the columns.
+
+        A live session reads a line at a time, where the columns' set-up is
+        most of the cost. This takes only a frame with nothing to say about it:
+        numbers finite, quaternions not zero, grips 0 or 1, time after the
+        frame before, the first frame complete. For anything else it returns
+        None and leaves everything as it was, and :meth:`finish` (of the same
+        batch, through the columns) says what is wrong. The values are
+        :meth:`finish`'s, bit for bit (tests/test_recording_lines.py): the same
+        numpy operations on one row. Returns ``(t, hand_pos, hand_quat, grip,
+        obj_pos, obj_quat)`` of the frame (arrays of one frame, not of a chunk).
+        """
+        H, O = self.H, self.O
+        t = b.t[0]
+        grip = b.grip
+        if not t > self.last_t or not math.isfinite(t) or not all(g == 0 or g == 1 for g in grip):
+            return None
+        hpos = np.array(b.hpos, dtype=np.float64).reshape(1, H, 3)
+        hquat = np.array(b.hquat, dtype=np.float64).reshape(1, H, 4)
+        hn = np.sqrt(np.einsum("nhk,nhk->nh", hquat, hquat))
+        if not (np.isfinite(hpos).all() and (hn >= QUAT_EPS).all()):
+            return None
+        if b.full_rows:                           # every object's pose given
+            opos = np.array(b.full_pos, dtype=np.float64).reshape(1, O, 3)
+            oquat = np.array(b.full_quat, dtype=np.float64).reshape(1, O, 4)
+            fn = np.sqrt(np.einsum("nok,nok->no", oquat, oquat))
+            if not (np.isfinite(opos).all() and (fn >= QUAT_EPS).all()):
+                return None
+            oquat /= fn[..., None]
+        else:                                     # the others repeat the frame before's
+            if not self.started:
+                return None
+            cells = b.cells
+            cell_pos = np.array(b.cell_pos, dtype=np.float64).reshape(len(cells), 3)
+            cell_quat = np.array(b.cell_quat, dtype=np.float64).reshape(len(cells), 4)
+            cn = np.sqrt(np.einsum("nk,nk->n", cell_quat, cell_quat))
+            if not (np.isfinite(cell_pos).all() and (cn >= QUAT_EPS).all()):
+                return None
+            opos, oquat = self.carry_pos.copy()[None], self.carry_quat.copy()[None]
+            opos[0, cells] = cell_pos
+            oquat[0, cells] = cell_quat / cn[:, None]
+        self.last_t = float(t)
+        self.started = True
+        hpos, hquat, opos, oquat = self._delivered(hpos, hquat / hn[..., None], opos, oquat)
+        return float(t), hpos[0], hquat[0], tuple([int(g) for g in grip]), opos[0], oquat[0]
 
     def _keep(self, b: Columns, flag: np.ndarray, t: np.ndarray, mask) -> np.ndarray:
         """Which frames of the chunk to keep, in file order; each bad one goes to ``reject``."""

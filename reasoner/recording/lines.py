@@ -22,7 +22,7 @@ from .fast import FrameDecoder
 from .names import HeaderNames
 from .scan import END, FULL, FrameScanner
 
-__all__ = ["iter_chunks", "chunks_of_blocks", "chunks_of_buffers"]
+__all__ = ["iter_chunks", "chunks_of_blocks", "chunks_of_buffers", "LineReader"]
 
 _LINES_PER_BLOCK = 16
 _WS = b" \t\r\n"
@@ -104,6 +104,88 @@ def chunks_of_buffers(buffers: Iterable[bytes], header: Header, report: ReadRepo
     for buf in buffers:
         yield from r.buffer(buf)
     yield from r.end()
+
+
+class LineReader:
+    """Frame lines pushed as they arrive (a live session): each push gives the frames it completed.
+
+    The checks and messages are :func:`iter_chunks`' (time strictly
+    increasing across pushes, poses carried forward, ids known). Lines
+    pushed together are read together (a socket's lines that arrived at
+    once); every whole frame line pushed comes back from that push. A line
+    that is not JSON is held back until the next line or :meth:`end`, as in a
+    file: an error, unless it was the last (a cut-off recording).
+
+    >>> from vrdemo.reasoner.records import Header
+    >>> r = LineReader(Header(90.0, ("left",), ()), path="live")
+    >>> f = b'{"t": %.1f, "hands": {"left": {"pos": [0, 0, 1], "quat": [0, 0, 0, 1], "grip": 0}}}'
+    >>> [(int(k.line[0]), float(k.t[0])) for k in r.push([f % 0])], list(r.push([b""]))
+    ([(2, 0.0)], [])
+    >>> [k.line.tolist() for k in r.push([f % 1, f % 2])]
+    [[4, 5]]
+    >>> try:
+    ...     list(r.push([f % 2]))
+    ... except RecordingError as e:
+    ...     print(e)
+    live: line 6: t: not strictly increasing (2.0 after 2.0)
+    """
+
+    def __init__(self, header: Header, report: ReadReport | None = None, *, start_line: int = 2,
+                 allow_truncated: bool = False, path: str | None = None, chunk_frames: int = 4096):
+        self._r = _Reader(header, report, start_line=start_line, allow_truncated=allow_truncated,
+                          skip_bad_frames=False, chunk_frames=chunk_frames, path=path)
+
+    @property
+    def report(self) -> ReadReport:
+        return self._r.report
+
+    @property
+    def holding(self) -> bool:
+        """Whether a line that is not JSON is held back (an error unless it turns out to be the last)."""
+        return self._r.pending is not None
+
+    def push(self, raws: list) -> Iterator[Chunk]:
+        """Lines (bytes or str, newlines optional; a blank line counts as a line): the frames read,
+        as chunks. A bad line raises; frames of lines pushed with it and before it may come out
+        first (those checked apart from it) or not (those checked together with it)."""
+        r = self._r
+        yield from r.lines(raws)
+        if r.raws:
+            yield from r.flush(r.nums, r.raws)
+            r.nums, r.raws = [], []
+        yield from r.full()
+
+    def push_frames(self, raws: list) -> Iterator:
+        """:meth:`push`, its frames as the streaming form takes them
+        (:class:`~vrdemo.reasoner.attributes.FrameInput`); one line with nothing to say about it
+        is read without building a chunk (:meth:`~.chunks.ChunkBuilder.finish_one`)."""
+        from ..attributes.frames import FrameInput, frame_inputs
+        r = self._r
+        if len(raws) == 1 and r.pending is None and not r.raws and not len(r.b) and not r.cols.n:
+            raw = raws[0]
+            if raw.__class__ is str:
+                raw = raw.encode("utf-8", "surrogateescape")
+            if raw.strip(_WS):
+                line = r.line + 1
+                b = r.b
+                if r.dec.add(b, line, raw) is None:       # else the careful path finds and says it
+                    r.line = line
+                    f = r.builder.finish_one(b)
+                    if f is None:                         # something to say: the chunk path says it
+                        for c in r.full():
+                            yield from frame_inputs(c)
+                        return
+                    held, contacts, conn, events = b.held[0], b.contacts[0], b.connectable[0], b.events[0]
+                    b.__init__()
+                    yield FrameInput(*f, held, contacts, conn, tuple(events), line)
+                    return
+        for c in self.push(raws):
+            yield from frame_inputs(c)
+
+    def end(self) -> list[Chunk]:
+        """The input has ended: the frames held back; a held-back line that is not JSON is a cut-off
+        last line (an error unless ``allow_truncated``)."""
+        return list(self._r.end())
 
 
 class _Reader:
