@@ -173,6 +173,7 @@ STOP_EARLY = {
     "replay": (["{nodir}/r.jsonl", "--snapshot", "{nodir}/a.png"], "does not exist"),
     "execute": (["{nodir}/p.json", "--snapshot", "{nodir}/a.png"], "existing folder"),
     "export": ([EX, "--rerun", "{nodir}/x.rrd"], "does not exist"),
+    "online": ([EX, "--out", "{file}"], "is a file"),
 }
 VALUES = ["0", "-1", HUGE, "word", "nan", "1e400"]
 
@@ -307,6 +308,11 @@ BAD_RUNS = [
     "query --store {t}/s connectors_joined", "query --store {t}/file connectors_joined",
     "query --store {t}/s {t}/bad.ttl connectors_joined", "query {t}/missing.ttl tasks --graph x",
     "query --endpoint ftp://127.0.0.1:9 connectors_joined", "query",
+    "online", "online {ex} --listen 127.0.0.1:0", "online {t}/missing.jsonl", "online {t}/notjson.jsonl --speed 0",
+    "online {t}/empty.jsonl --speed 0", "online {ex} --out {t}/file", "online {ex} --out {t}/nodir/x",
+    "online --send {t}/missing.jsonl 127.0.0.1:9", "online --send {ex} 127.0.0.1:9",
+    "online --send {ex} nohost", "online --listen 8.8.8.8:0", "online --listen nohost",
+    "online {ex} --view 0.0.0.0:0", "online {ex} --view 70000",
 ]
 
 #: Messages written by files outside the command line that still speak the code's words (each is a

@@ -11,12 +11,14 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import os
 import re
 import sys
 import time
 from pathlib import Path
 
-from vrdemo.options import (SEED, STDOUT, Integer, Parser, Progress, ProgressLine, SubParser, UsageError,
+from vrdemo.options import (SEED, STDOUT, HostPort, Integer, Parser, Progress, ProgressLine, Speed, SubParser,
+                            UsageError,
                             fewer_collections,
                             add_command, check_output, detail, expand_recordings, one_to_stdout, output_file,
                             quiet, read_text, say, verbose, want_progress)
@@ -484,6 +486,58 @@ def cmd_export(args) -> int:
     return EXIT_OK
 
 
+def cmd_online(args) -> int:
+    """Live recognition (:mod:`vrdemo.live.app`): a file played here, a TCP server, or a file sent to one."""
+    ways = [w for w, given in (("RECORDING", args.recording), ("--listen", args.listen), ("--send", args.send))
+            if given]
+    if len(ways) != 1:
+        raise UsageError("online: give one of RECORDING (played here), --listen HOST:PORT (a server) or "
+                         "--send REC HOST:PORT (to a server)" + (f"; got {' and '.join(ways)}" if ways else ""))
+    token = args.token or os.environ.get("VRDEMO_TOKEN") or None
+    if args.send:
+        return _send(args, token)
+    if args.out is not None:
+        out = Path(args.out)
+        if out.exists() and not out.is_dir():
+            raise UsageError(f"--out {args.out}: is a file, not a folder")
+        if not out.resolve().parent.is_dir():
+            raise UsageError(f"--out {args.out}: its parent folder does not exist")
+    from vrdemo.live.app import LiveOptions, listen, play
+    options = LiveOptions(out_dir=Path(args.out) if args.out else None, min_frames=args.min_frames,
+                          speed=args.speed, png=not args.no_png, view=args.view, token=token,
+                          execute=args.execute, robot_seed=args.robot_seed)
+    model = _model(args, extend=True)
+    show = lambda line: print(line, flush=True)         # the events: the command's output
+    if args.listen:
+        host, port = args.listen
+        summaries = listen(model, host, port, options, show)
+        return EXIT_OK if all(s.reason is None for s in summaries) else EXIT_DIFFER
+    from vrdemo.reasoner.pipeline import recording_id
+    run = play(model, args.recording, recording_id(args.recording), options, show)
+    _wrote(args, *run.summary.files)
+    return EXIT_DIFFER if run.robot is not None and not run.robot.ok else EXIT_OK
+
+
+def _send(args, token) -> int:
+    """``online --send REC HOST:PORT``: the recording played to a server as a headset would."""
+    path, where = args.send
+    try:
+        host, port = HostPort()(where)
+    except argparse.ArgumentTypeError as e:
+        raise UsageError(f"--send {where}: {e}") from None
+    if not os.path.isfile(path):
+        raise UsageError(f"--send {path}: no such file")
+    from vrdemo.live.client import SendOptions, send
+    result = send(path, host, port, SendOptions(speed=args.speed, token=token,
+                                                log=None if quiet(args) else (lambda line: say(args, line))))
+    for line in result.replies:
+        print(line, flush=True)
+    if not result.ok:
+        print(f"vrdemo: error: {result.error}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    return EXIT_OK
+
+
 # ---------------------------------------------------------------------------
 
 DESCRIPTION = ("vrdemo: reason over assembly demonstrations recorded in VR (spec v1 recordings),\n"
@@ -651,6 +705,34 @@ def build_parser() -> argparse.ArgumentParser:
         ("--rerun", dict(metavar="OUT.rrd", allowed="a .rrd file", help="write a Rerun recording")),
         ("--mcap", dict(metavar="OUT.mcap", allowed="a .mcap file",
                         help="write an MCAP file with Foxglove's schemas"))])
+    add_command(sub, "online", cmd_online, "recognise a demonstration while it happens: a recording played "
+                "here, or headsets' recordings over TCP; the robot may follow (docs/live.md)", [
+        ("recording", dict(nargs="?", metavar="RECORDING", allowed="a .jsonl or .jsonl.gz file",
+                           help="play this recording here at its own rate (--speed), as if it were live")),
+        ("--listen", dict(type=HostPort(), metavar="HOST:PORT",
+                          help="serve live sessions over TCP, one a connection (docs/live-protocol.md); "
+                               "beyond loopback only with --token")),
+        ("--send", dict(nargs=2, metavar=("REC", "HOST:PORT"), allowed="a recording, then HOST:PORT",
+                        help="play recording REC to a server at HOST:PORT, as a headset would")),
+        ("--speed", dict(type=Speed(), default=1.0, metavar="X",
+                         help="play recordings X times faster than they were recorded (0: as fast as they go)")),
+        ("--out", dict(metavar="DIR", allowed="a folder (made if missing; its parent must exist)",
+                       help="a folder per session in DIR: its events as JSON lines as they happen "
+                            "(NAME.events.jsonl), and at the end the recording as received and the files "
+                            "vrdemo reason --out writes")),
+        ("--no-png", dict(action="store_true", help="leave the timeline picture out of each session's files")),
+        ("--view", dict(type=HostPort(port_only=True), metavar="[HOST:]PORT",
+                        help="serve a live page of the sessions on PORT (loopback; another HOST needs --token)")),
+        ("--token", dict(metavar="TOKEN", allowed="one word of printable characters",
+                         help="what every client and browser must give (default: VRDEMO_TOKEN); needed to "
+                              "listen or serve the page beyond loopback")),
+        ("--execute", dict(action="store_true",
+                           help="the simulated UR5 performs each plan step as soon as the person has finished "
+                                "it; its report at the end (needs PyBullet)")),
+        ("--robot-seed", dict(type=SEED, default=1, help="the robot's table, as vrdemo execute --seed")),
+        ("--min-frames", dict(type=Integer(1), default=1, metavar="N",
+                              help="smoothing: merge segments shorter than N frames (1: none); each segment "
+                                   "is then said up to N frames later"))], reading=False)
     # the simulator's commands are listed even without pybullet: running one says what is missing (main)
     register(sub)
     register_robot(sub)

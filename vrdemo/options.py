@@ -151,6 +151,52 @@ class Number:
 SEED = Integer(0, MAX_SEED)
 
 
+class Speed(Number):
+    """argparse ``type=``: how many times faster than real time, a number 0 or more (0: as fast as possible).
+
+    >>> Speed()("10"), Speed()("0"), Speed().allowed
+    (10.0, 0.0, 'number 0 or more (times real time; 0: as fast as it goes)')
+    """
+
+    allowed = "number 0 or more (times real time; 0: as fast as it goes)"
+
+    def __call__(self, text) -> float:
+        value = super().__call__(text) if str(text).strip() else math.nan
+        if value < 0:
+            raise argparse.ArgumentTypeError(f"must be a {self.allowed}, got {_shown(text)}")
+        return value
+
+
+class HostPort:
+    """argparse ``type=``: ``HOST:PORT`` (``port_only``: ``PORT`` alone too, on loopback), as ``(host, port)``.
+
+    >>> HostPort()("127.0.0.1:5555"), HostPort(port_only=True)("8080"), HostPort()("[::1]:0")
+    (('127.0.0.1', 5555), ('127.0.0.1', 8080), ('::1', 0))
+    """
+
+    def __init__(self, port_only: bool = False):
+        self.port_only = port_only
+
+    @property
+    def allowed(self) -> str:
+        return ("PORT (on loopback) or HOST:PORT, the port 0..65535 (0: a free one)" if self.port_only
+                else "HOST:PORT, the port 0..65535 (0: a free one)")
+
+    def __call__(self, text) -> tuple[str, int]:
+        s = str(text).strip()
+        host, sep, port = s.rpartition(":")
+        if not sep and self.port_only:
+            host = "127.0.0.1"
+        host = host[1:-1] if host.startswith("[") and host.endswith("]") else host      # [IPv6]
+        if (not host or not port.isdigit() or not 0 <= int(port) <= 65535
+                or not all(c.isalnum() or c in ".-_:" for c in host)):
+            raise argparse.ArgumentTypeError(f"must be {self.allowed}, got {_shown(text)}")
+        return host, int(port)
+
+    def __repr__(self):
+        return self.allowed
+
+
 class SchedulerAddress:
     """argparse ``type=``: a Dask scheduler's address, ``tcp://HOST:PORT`` (or ``tls://``), or a one-line refusal.
 

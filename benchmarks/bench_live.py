@@ -1,0 +1,194 @@
+"""Live: eight headsets at 90 Hz over TCP, from a frame's arrival to its labels being final.
+
+Eight clients in this process send the example recording truss_p1 (2 hands,
+3 parts) line by line at its own rate to the live server
+(:class:`vrdemo.live.server.LiveServer`, on loopback, in a thread), each
+for ``seconds`` of demonstration. Every line's send time is kept; the
+sessions are the real :class:`~vrdemo.live.session.LiveSession` s, noting
+when each frame's labels came out and which arriving frame released them.
+The delay of a frame is then (labels out) minus (the send of the frame that
+released them): the look-ahead (frames the recogniser must wait for) is not
+in it, the server's queueing, reading and recognition are.
+
+Baseline, in the same run: the same eight clients sending the same lines to a
+bare asyncio server that only splits them into lines and decodes each with
+``json.loads`` (what any line-based server pays). Target: p99 <= 5 ms, no
+frame lost or reordered.
+"""
+from __future__ import annotations
+
+import asyncio
+import gzip
+import socket
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+import common as C
+
+NAME = "live"
+TARGET_P99 = 5e-3
+CLIENTS = 8
+EXAMPLE = Path(__file__).resolve().parent.parent / "sim" / "examples" / "truss_p1.jsonl.gz"
+
+
+def _lines(seconds: float) -> list[bytes]:
+    lines = gzip.open(EXAMPLE, "rb").read().splitlines(keepends=True)
+    return lines[:1 + int(seconds * 90)]
+
+
+def _client(port: int, lines: list[bytes], sent: list, start: float, replies: list) -> None:
+    """Send the header, then each frame at its time (the recording's 90 Hz); keep each send time."""
+    import json
+    t0 = json.loads(lines[1])["t"]
+    with socket.create_connection(("127.0.0.1", port)) as s:
+        s.sendall(lines[0])
+        for line in lines[1:]:
+            due = start + json.loads(line)["t"] - t0
+            wait = due - time.perf_counter()
+            if wait > 0:
+                time.sleep(wait)
+            sent.append(time.perf_counter())
+            s.sendall(line)
+        s.shutdown(socket.SHUT_WR)
+        buf = b""
+        while True:
+            data = s.recv(65536)
+            if not data:
+                break
+            buf += data
+        replies.append(buf.decode())
+
+
+def _timed_session(model, out: list):
+    """Sessions that note, for each frame whose labels came out, when and how many frames were in."""
+    from vrdemo.live.session import LiveSession
+
+    class Timed(LiveSession):
+        def _take(self, labels, segs):
+            if labels:
+                out.append((time.perf_counter(), self._rec.pushed, len(labels)))
+            super()._take(labels, segs)
+
+    def make(options, publish):
+        return Timed(model, options, publish)
+    return make
+
+
+def _live(model, lines, clients: int):
+    from vrdemo.live.server import LiveServer, ServerOptions
+    from vrdemo.live.session import warm_up
+    warm_up(model)                               # as vrdemo online --listen does before it listens
+    outs = [[] for _ in range(clients)]
+    made = iter(range(clients))
+    factory = {}
+
+    def make(options, publish):                  # sessions in order of connection, each its own log
+        k = next(made)
+        factory[options.name] = k
+        return _timed_session(model, outs[k])(options, publish)
+
+    ready = threading.Event()
+    stop = threading.Event()
+    where = {}
+
+    def listening(h, p):
+        where["port"] = p
+        ready.set()
+    server = LiveServer(model, ServerOptions(port=0, png=False), session_factory=make)
+    th = threading.Thread(target=lambda: asyncio.run(server.run(stop, listening)), daemon=True)
+    th.start()
+    ready.wait(30)
+    sent = [[] for _ in range(clients)]
+    replies: list = []
+    start = time.perf_counter() + 0.5
+    threads = []
+    for k in range(clients):                     # connect one after the other: session k is client k
+        t = threading.Thread(target=_client, args=(where["port"], lines, sent[k], start, replies))
+        t.start()
+        threads.append(t)
+        time.sleep(0.05)
+    for t in threads:
+        t.join()
+    stop.set()
+    th.join(60)
+    delays, lost = [], 0
+    for k in range(clients):
+        n = 0
+        for wall, pushed, m in outs[k]:
+            delays += [wall - sent[k][pushed - 1]] * m
+            n += m
+        lost += (len(lines) - 1) - n if n < len(lines) - 1 else 0
+    ok_replies = sum(r.strip().splitlines()[-1].startswith("end ") for r in replies if r.strip())
+    return np.sort(np.array(delays)), lost, ok_replies
+
+
+async def _bare_server(port_box: dict, stop: asyncio.Event, got: list):
+    """Each connection's lines split and decoded; when each arrived, per connection in order of connection."""
+    import json
+
+    async def handle(reader, writer):
+        mine: list = []
+        got.append(mine)
+        await reader.readline()                  # the header
+        while True:
+            line = await reader.readline()
+            if not line:
+                break
+            json.loads(line)
+            mine.append(time.perf_counter())
+        writer.close()
+    server = await asyncio.start_server(handle, "127.0.0.1", 0)
+    port_box["port"] = server.sockets[0].getsockname()[1]
+    async with server:
+        await stop.wait()
+
+
+def _bare(lines, clients: int):
+    got: list = []
+    box: dict = {}
+    loop = asyncio.new_event_loop()
+    stop = asyncio.Event()
+    th = threading.Thread(target=lambda: loop.run_until_complete(_bare_server(box, stop, got)), daemon=True)
+    th.start()
+    while "port" not in box:
+        time.sleep(0.01)
+    sent = [[] for _ in range(clients)]
+    start = time.perf_counter() + 0.5
+    threads = []
+    for k in range(clients):                     # connect one after the other: connection k is client k
+        t = threading.Thread(target=_client, args=(box["port"], lines, sent[k], start, []))
+        t.start()
+        threads.append(t)
+        time.sleep(0.05)
+    for t in threads:
+        t.join()
+    loop.call_soon_threadsafe(stop.set)
+    th.join(10)
+    return np.sort(np.concatenate([np.array(g) - np.array(s) for g, s in zip(got, sent)]))
+
+
+def run(quick: bool, seed: int = 0):
+    model, how = C.get_model()
+    seconds = 6.0 if quick else 20.0
+    lines = _lines(seconds)
+    delays, lost, ended = _live(model, lines, CLIENTS)
+    base = _bare(lines, CLIENTS)
+    p50, p99, mx = (float(np.percentile(delays, 50)), float(np.percentile(delays, 99)), float(delays[-1]))
+    b50, b99 = float(np.percentile(base, 50)), float(np.percentile(base, 99))
+    rows = [[f"live server, {CLIENTS} clients at 90 Hz: labels out - releasing frame sent",
+             C.ms(p50), C.ms(p99), C.ms(mx), f"{len(delays):,}"],
+            [f"bare asyncio line server + json.loads, {CLIENTS} clients (baseline)",
+             C.ms(b50), C.ms(b99), C.ms(float(base[-1])), f"{len(base):,}"]]
+    notes = [f"model: {how}; each client sends {len(lines) - 1:,} frames of {EXAMPLE.name} ({seconds:g} s) "
+             f"at its own rate; {ended} of {CLIENTS} sessions ended with their end reply; frames lost or "
+             f"unlabelled: {lost}",
+             f"ratio p99 live / bare = {p99 / b99:.1f}x; p50 {p50 / b50:.1f}x",
+             f"target: p99 <= {TARGET_P99 * 1e3:.0f} ms and no frame lost -> "
+             f"{'PASS' if p99 <= TARGET_P99 and lost == 0 else 'FAIL'}"]
+    C.table(f"live: {CLIENTS} TCP clients at 90 Hz{' (quick)' if quick else ''}",
+            ["what", "p50", "p99", "max", "frames"], rows, notes)
+    C.target(NAME, f"frame to labels final less the look-ahead, p99, {CLIENTS} clients", C.ms(p99), "<= 5 ms",
+             p99 <= TARGET_P99 and lost == 0, f"p50 {C.ms(p50)}; bare line server p99 {C.ms(b99)}; lost {lost}")
