@@ -31,8 +31,9 @@ from .planner import Call, PlanError, Step, expand
 from .postconditions import POSTCONDITIONS, missing_names
 from .primitives import PRIMITIVES, Context
 
-__all__ = ["ExecutionReport", "CallResult", "execute", "judged", "perform", "context", "run_call", "call_line",
-           "steps_from_plan", "one_arm_order", "plan_targets", "person_end_state", "check_plan", "PLACE_DROP"]
+__all__ = ["ExecutionReport", "CallResult", "execute", "judged", "judge", "perform", "context", "run_call",
+           "run_calls", "call_line", "steps_from_plan", "one_arm_order", "plan_targets", "person_end_state",
+           "check_plan", "PLACE_DROP"]
 
 PLACE_DROP = 0.002     # m: a part is set down this far above where it rests
 
@@ -220,21 +221,29 @@ def call_line(i: int, n: int, res: CallResult) -> str:
             f"{'  ' + res.reason if not res.ok else ''}")
 
 
-def perform(doc: dict, robot, scene, rules, thresholds: dict, *, out: Callable[[str], None] = print,
-            time_scale: float = 1.0) -> tuple[list[CallResult], str | None]:
-    """Run the plan's primitive calls with ``robot`` (arm, perception, joined pairs) only."""
-    steps = one_arm_order(check_plan(doc, scene, rules))
-    calls = expand(steps, rules)
-    ctx = context(doc, robot, scene, thresholds)
+def run_calls(ctx: Context, calls, *, out: Callable[[str], None] = print, time_scale: float = 1.0,
+              first: int = 1, total: int | None = None) -> tuple[list[CallResult], str | None]:
+    """Run ``calls`` in order with :func:`run_call`, printing each one's line (numbered from ``first``
+    of ``total``, by default of these calls); the first that fails stops them, its label and reason
+    returned as the failure (None when all succeed)."""
     results: list[CallResult] = []
-    n = len(calls)
-    for i, call in enumerate(calls, 1):
+    n = len(calls) if total is None else total
+    for i, call in enumerate(calls, first):
         res = run_call(ctx, call, time_scale)
         results.append(res)
         out(call_line(i, n, res))
         if not res.ok:
             return results, f"{call.label}: {res.reason}"
     return results, None
+
+
+def perform(doc: dict, robot, scene, rules, thresholds: dict, *, out: Callable[[str], None] = print,
+            time_scale: float = 1.0) -> tuple[list[CallResult], str | None]:
+    """Run the plan's primitive calls with ``robot`` (arm, perception, joined pairs) only."""
+    steps = one_arm_order(check_plan(doc, scene, rules))
+    calls = expand(steps, rules)
+    ctx = context(doc, robot, scene, thresholds)
+    return run_calls(ctx, calls, out=out, time_scale=time_scale)
 
 
 def execute(doc: dict, world, rules, *, out: Callable[[str], None] | None = None,
@@ -256,10 +265,18 @@ def judged(performer, doc: dict, world, rules, *, out: Callable[[str], None] | N
     t0 = time.perf_counter()
     sim0 = world.arm.sim_time
     calls, failure = performer(doc, world.robot(), world.layout, rules, world.thr, out=say)
-    wall = time.perf_counter() - t0
+    return judge(doc, world, calls, failure, sim_time=world.arm.sim_time - sim0,
+                 wall_time=time.perf_counter() - t0, recording=recording)
+
+
+def judge(doc: dict, world, calls, failure: str | None, *, sim_time: float, wall_time: float,
+          recording=None) -> ExecutionReport:
+    """The report of a performance of ``doc`` that made ``calls`` and ended with ``failure`` (None: none):
+    the world's end state judged against the demonstration's (``recording``'s, else the plan's), as
+    :func:`judged` judges it (no verdict after a failure)."""
     person = person_end_state(doc, world.layout, recording)
     mine = world.end_state()
     verdict = compare(person, mine) if failure is None else None
     ok = failure is None and verdict.ok
-    return ExecutionReport(ok, tuple(calls), failure, verdict, world.arm.sim_time - sim0, wall,
+    return ExecutionReport(ok, tuple(calls), failure, verdict, sim_time, wall_time,
                            tuple(sorted(tuple(sorted(p)) for p in mine.joined)))

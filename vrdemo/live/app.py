@@ -90,7 +90,8 @@ def event_line(event: dict) -> str | None:
     if e == "robot":
         if event.get("status") == "finished":
             return f"{s}: robot finished: {'ok' if event.get('ok') else 'FAILED'}"
-        delay = f", {event['delay_s']:.3f} s after the person" if event.get("delay_s") is not None else ""
+        delay = (f", {event['delay_s']:.3f} s after the person" if event.get("delay_s") is not None
+                 and event.get("status") == "started" else "")
         return f"{s}: robot {event['status']} {event.get('step')}{delay}"
     if e == "revised":
         return f"{s}: the final plan differs from steps said live: {', '.join(event['steps'])}"

@@ -112,13 +112,14 @@ class LiveSession:
     """A demonstration fed line by line; events published as labels, segments and steps become final.
 
     ``publish(event)`` gets each event (a JSON-ready dict); ``on_steps(plan,
-    new_ids, ended_wall)`` gets the plan of the steps final so far each time
-    new ones became final (the robot follower's :meth:`offer`). Neither may
+    new_ids, ended_wall, settled_until)`` gets the plan of the steps final so
+    far each time new ones became final (the robot follower's :meth:`offer`),
+    with the demonstration time before which every step to come starts. Neither may
     block for long: both run on the thread that feeds the lines.
     """
 
     def __init__(self, model, options: SessionOptions, publish: Callable[[dict], None] | None = None,
-                 on_steps: Callable[[dict, list, dict], None] | None = None):
+                 on_steps: Callable[[dict, list, dict, float | None], None] | None = None):
         self.model = model
         self.options = options
         self.name = options.name
@@ -319,6 +320,9 @@ class LiveSession:
                     new.append((live, s))
         if not new:
             return
+        # every step still to come starts after this: the channels' open runs begin later, and the
+        # steps not final yet are in the plan already
+        settled = min([closed_t] + [s["t_start"] for s in doc["steps"] if s["id"] not in ids])
         wall = time.time()
         for live, s in new:
             step = {**s, "id": live, "depends_on": [ids[d] for d in s["depends_on"]]}
@@ -329,7 +333,8 @@ class LiveSession:
         self._live_plan = {**doc, "steps": list(self._steps),
                            "snaps": [{**j, "step": ids[j["step"]]} for j in doc["snaps"] if j.get("step") in ids]}
         if self._on_steps is not None:
-            self._on_steps(self._live_plan, [live for live, _ in new], dict(self._ended_wall))
+            self._on_steps(self._live_plan, [live for live, _ in new], dict(self._ended_wall),
+                           None if everything else settled)
 
     @staticmethod
     def _followed(step: dict, steps: list) -> bool:
