@@ -1,7 +1,7 @@
 """Live: eight headsets at 90 Hz over TCP, from a frame's arrival to its labels being final.
 
-Eight clients in this process send the example recording truss_p1 (2 hands,
-3 parts) line by line at its own rate to the live server
+Eight clients, in a process of their own, send the example recording
+truss_p1 (2 hands, 3 parts) line by line at its own rate to the live server
 (:class:`vrdemo.live.server.LiveServer`, on loopback, in a thread), each
 for ``seconds`` of demonstration. Every line's send time is kept; the
 sessions are the real :class:`~vrdemo.live.session.LiveSession` s, noting
@@ -40,10 +40,12 @@ def _lines(seconds: float) -> list[bytes]:
 
 
 def _client(port: int, lines: list[bytes], sent: list, start: float, replies: list) -> None:
-    """Send the header, then each frame at its time (the recording's 90 Hz); keep each send time."""
+    """Send the header, then each frame at its time (the recording's 90 Hz) from ``start``; keep each
+    send time."""
     import json
     t0 = json.loads(lines[1])["t"]
     with socket.create_connection(("127.0.0.1", port)) as s:
+        s.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         s.sendall(lines[0])
         for line in lines[1:]:
             due = start + json.loads(line)["t"] - t0
@@ -62,22 +64,68 @@ def _client(port: int, lines: list[bytes], sent: list, start: float, replies: li
         replies.append(buf.decode())
 
 
+# The clients run in a process of their own (the server's process is the one measured), started with
+# the port, the number of clients and the seconds to send; they print each client's send times as
+# JSON. time.perf_counter is the system's monotonic clock on Linux, the same in both processes.
+_CLIENTS = r"""
+import json, sys, threading, time
+sys.path.insert(0, sys.argv[4])
+import bench_live as B
+port, clients, seconds = int(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3])
+lines = B._lines(seconds)
+sent = [[] for _ in range(clients)]
+replies = []
+start = time.perf_counter() + 0.5
+threads = []
+for k in range(clients):            # connected one after the other: the server's k-th session is client k
+    # headsets are not in step with each other: client k sends k / clients of a frame's interval later
+    t = threading.Thread(target=B._client, args=(port, lines, sent[k], start + k / (clients * 90.0), replies))
+    t.start()
+    threads.append(t)
+    time.sleep(0.05)
+for t in threads:
+    t.join()
+print(json.dumps({"sent": sent, "replies": replies}))
+"""
+
+
+def _send_from_another_process(port: int, clients: int, seconds: float) -> tuple[list, list]:
+    import json
+    import subprocess
+    import sys
+    out = subprocess.run([sys.executable, "-c", _CLIENTS, str(port), str(clients), str(seconds),
+                          str(Path(__file__).resolve().parent)], capture_output=True, text=True, timeout=600)
+    if out.returncode != 0:
+        raise RuntimeError(out.stderr[-2000:])
+    got = json.loads(out.stdout.strip().splitlines()[-1])
+    return got["sent"], got["replies"]
+
+
 def _timed_session(model, out: list):
     """Sessions that note, for each frame whose labels came out, when and how many frames were in."""
     from vrdemo.live.session import LiveSession
 
     class Timed(LiveSession):
+        closing = False
+
         def _take(self, labels, segs):
-            if labels:
+            if labels and not self.closing:        # the last frames' labels are released by the end, not a frame
                 out.append((time.perf_counter(), self._rec.pushed, len(labels)))
+            if labels:                             # every frame's labels, in order, once
+                lines = [x.line for x in labels]
+                out.append(("lines", lines))
             super()._take(labels, segs)
+
+        def close(self, reason=None):
+            self.closing = True
+            return super().close(reason)
 
     def make(options, publish):
         return Timed(model, options, publish)
     return make
 
 
-def _live(model, lines, clients: int):
+def _live(model, lines, clients: int, seconds: float):
     from vrdemo.live.server import LiveServer, ServerOptions
     from vrdemo.live.session import warm_up
     warm_up(model)                               # as vrdemo online --listen does before it listens
@@ -101,26 +149,20 @@ def _live(model, lines, clients: int):
     th = threading.Thread(target=lambda: asyncio.run(server.run(stop, listening)), daemon=True)
     th.start()
     ready.wait(30)
-    sent = [[] for _ in range(clients)]
-    replies: list = []
-    start = time.perf_counter() + 0.5
-    threads = []
-    for k in range(clients):                     # connect one after the other: session k is client k
-        t = threading.Thread(target=_client, args=(where["port"], lines, sent[k], start, replies))
-        t.start()
-        threads.append(t)
-        time.sleep(0.05)
-    for t in threads:
-        t.join()
+    sent, replies = _send_from_another_process(where["port"], clients, seconds)
     stop.set()
     th.join(60)
     delays, lost = [], 0
     for k in range(clients):
-        n = 0
-        for wall, pushed, m in outs[k]:
+        labelled = []
+        for entry in outs[k]:
+            if entry[0] == "lines":
+                labelled += entry[1]
+                continue
+            wall, pushed, m = entry
             delays += [wall - sent[k][pushed - 1]] * m
-            n += m
-        lost += (len(lines) - 1) - n if n < len(lines) - 1 else 0
+        # every frame sent labelled once, in the order sent (frame lines 2, 3, ...)
+        lost += len(sent[k]) - len(labelled) if labelled == list(range(2, len(labelled) + 2)) else len(sent[k])
     ok_replies = sum(r.strip().splitlines()[-1].startswith("end ") for r in replies if r.strip())
     return np.sort(np.array(delays)), lost, ok_replies
 
@@ -146,7 +188,7 @@ async def _bare_server(port_box: dict, stop: asyncio.Event, got: list):
         await stop.wait()
 
 
-def _bare(lines, clients: int):
+def _bare(lines, clients: int, seconds: float):
     got: list = []
     box: dict = {}
     loop = asyncio.new_event_loop()
@@ -155,16 +197,7 @@ def _bare(lines, clients: int):
     th.start()
     while "port" not in box:
         time.sleep(0.01)
-    sent = [[] for _ in range(clients)]
-    start = time.perf_counter() + 0.5
-    threads = []
-    for k in range(clients):                     # connect one after the other: connection k is client k
-        t = threading.Thread(target=_client, args=(box["port"], lines, sent[k], start, []))
-        t.start()
-        threads.append(t)
-        time.sleep(0.05)
-    for t in threads:
-        t.join()
+    sent, _ = _send_from_another_process(box["port"], clients, seconds)
     loop.call_soon_threadsafe(stop.set)
     th.join(10)
     return np.sort(np.concatenate([np.array(g) - np.array(s) for g, s in zip(got, sent)]))
@@ -174,8 +207,8 @@ def run(quick: bool, seed: int = 0):
     model, how = C.get_model()
     seconds = 6.0 if quick else 20.0
     lines = _lines(seconds)
-    delays, lost, ended = _live(model, lines, CLIENTS)
-    base = _bare(lines, CLIENTS)
+    delays, lost, ended = _live(model, lines, CLIENTS, seconds)
+    base = _bare(lines, CLIENTS, seconds)
     p50, p99, mx = (float(np.percentile(delays, 50)), float(np.percentile(delays, 99)), float(delays[-1]))
     b50, b99 = float(np.percentile(base, 50)), float(np.percentile(base, 99))
     rows = [[f"live server, {CLIENTS} clients at 90 Hz: labels out - releasing frame sent",

@@ -50,6 +50,9 @@ _LINGER_S = 1.0
 _LINGER_BYTES = 8 * 1024 * 1024
 # How long a reply may wait for a client that does not read.
 _REPLY_TIMEOUT_S = 5.0
+# Lines read at once up to this many bytes are fed to their session on the loop's own thread (a few
+# frames: well under a millisecond of recognition each); more go to a worker thread.
+_FEED_HERE_BYTES = 16 * 1024
 # How often the server looks at the ``stop`` event.
 _STOP_POLL_S = 0.05
 
@@ -410,9 +413,12 @@ class LiveServer:
         while self._tasks:             # a connection accepted just before the close is ended too
             tasks = list(self._tasks)
             for t in tasks:
-                if not self._tasks[t].finishing:     # one already ending goes on to its reply undisturbed
+                conn = self._tasks.get(t)
+                if conn is not None and not conn.finishing:   # one already ending goes on to its reply
                     t.cancel()
-            await asyncio.gather(*tasks, return_exceptions=True)
+            # a cancellation can be lost when it meets a step that is just completing (asyncio.wait_for,
+            # before Python 3.12): those not ending soon are cancelled again
+            await asyncio.wait(tasks, timeout=_STOP_POLL_S * 4)
         await self._server.wait_closed()
 
     @staticmethod
@@ -588,9 +594,14 @@ class LiveServer:
             if raw.strip():
                 conn.last = (conn.lines.ended - back, raw)
                 break
-        conn.pending = asyncio.ensure_future(loop.run_in_executor(self._pool, _feed_lines, conn.session, lines))
-        header_now, error = await asyncio.shield(conn.pending)
-        conn.pending = None
+        if sum(map(len, lines)) <= _FEED_HERE_BYTES:
+            # a frame or a few, as a headset sends them: fed here, on the loop's thread; a worker thread
+            # would take the interpreter's lock in turns with this one, which costs milliseconds a line
+            header_now, error = _feed_lines(conn.session, lines)
+        else:                          # a burst (a client catching up): off the loop, so others are served
+            conn.pending = asyncio.ensure_future(loop.run_in_executor(self._pool, _feed_lines, conn.session, lines))
+            header_now, error = await asyncio.shield(conn.pending)
+            conn.pending = None
         if header_now and not conn.said_ok:
             conn.said_ok = True
             look = conn.session.lookahead_s

@@ -246,6 +246,9 @@ class LiveSession:
         keep = int(self._rec.lookahead_s * header.rate_hz) + self.options.min_frames + int(header.rate_hz) + 2
         self._poses = _Poses(header, keep)
         self._closed_to = {ch: -1 for ch in (*header.hands, "both")}
+        from vrdemo.reasoner.taskgraph import idle_activities
+        self._idle = idle_activities(self.model.rules)
+        self._waiting: list[float] = []       # ends of the segments that may be steps, not yet past the look-ahead
         self._every = max(int(header.rate_hz), 1)          # a progress event a second of frames
         self._emit("session", hands=list(header.hands), objects=[o.id for o in header.objects],
                    rate_hz=header.rate_hz, lookahead_s=round(self.lookahead_s, 6),
@@ -279,7 +282,20 @@ class LiveSession:
                            t_start=s.t_start, t_end=s.t_end, object_in_hand=s.object_in_hand,
                            object_acted_on=s.object_acted_on)
             self._segments += segs
-            self._steps_final()
+            self._waiting += [g.t_end for g in segs if g.activity is not None and g.activity not in self._idle]
+            self._steps_if_due()
+
+    def _steps_if_due(self) -> None:
+        """Make the plan again only when a segment that may be a step is past the plan look-ahead on
+        every channel: the plan is made from every segment so far (tens of microseconds a segment)."""
+        if not self._waiting:
+            return
+        margin = self.plan_lookahead_s + 1.0 / self.header.rate_hz
+        closed_t = min((self._t_of(ch) for ch in self._closed_to), default=-1.0)
+        if min(self._waiting) + margin > closed_t:
+            return
+        self._waiting = [t for t in self._waiting if t + margin > closed_t]
+        self._steps_final()
 
     def _labels(self, labels) -> None:
         channels = (*self.header.hands, "both")
