@@ -225,3 +225,37 @@ def run(quick: bool, seed: int = 0):
             ["what", "p50", "p99", "max", "frames"], rows, notes)
     C.target(NAME, f"frame to labels final less the look-ahead, p99, {CLIENTS} clients", C.ms(p99), "<= 5 ms",
              p99 <= TARGET_P99 and lost == 0, f"p50 {C.ms(p50)}; bare line server p99 {C.ms(b99)}; lost {lost}")
+
+
+def run_robot(quick: bool, seed: int = 0):
+    """The robot following a live demonstration: from a step's end as recognised to the robot's start.
+
+    truss_p3 is played into a live session at ``speed`` times its rate with
+    the robot following (``vrdemo online --execute``); the report's delays
+    are the target's measure. No baseline runs beside it: the delay is the
+    waiting itself, for the steps that decide where the parts go.
+    """
+    from vrdemo.live.app import LiveOptions, play
+    model, how = C.get_model()
+    speed = 6.0 if quick else 2.0
+    path = EXAMPLE.parent / "truss_p3.jsonl.gz"
+    t0 = time.perf_counter()
+    run = play(model, path, "truss_p3", LiveOptions(speed=speed, execute=True, png=False), lambda line: None)
+    wall = time.perf_counter() - t0
+    rep = run.robot
+    rows = rep.rows
+    delays = sorted(rep.delays)
+    live = [r for r in rows if r.started_wall is not None and not r.at_finish]
+    med = delays[len(delays) // 2] if delays else float("nan")
+    table_rows = [["end of the demonstrated step -> robot starts it (median, max)",
+                   f"{med:.3f} s", f"{delays[-1]:.3f} s" if delays else "", f"{len(delays)}"]]
+    C.table(f"live robot: truss_p3 at {speed:g}x, the UR5 following{' (quick)' if quick else ''}",
+            ["what", "median", "max", "steps"], table_rows,
+            [f"model: {how}; {len(live)} of {len(rows)} steps started while the person demonstrated; "
+             f"the robot's end state {'matches' if rep.ok else 'does NOT match'} the demonstration; "
+             f"{wall:.1f} s in all",
+             "the person builds the truss in the air and sets it down at the end: the robot can only "
+             "decide where parts go once that put-down is final, so it waits for it"])
+    C.target("live", "robot delay, end of step to start (median)", f"{med * 1e3:,.0f} ms", "<= 50 ms",
+             med <= 0.05 and rep.ok, f"{len(live)} of {len(rows)} steps while demonstrating; "
+                                      f"{'built' if rep.ok else 'NOT built'}")

@@ -2,7 +2,7 @@
 
     python benchmarks/run.py [--quick] [--only NAME[,NAME...]] [--seed N]
 
-NAME: streaming, tree, reason, facts, batch, sparql, store, crosscheck, sim, robot, camera, execute, import, live. Each benchmark
+NAME: streaming, tree, reason, facts, batch, sparql, store, crosscheck, sim, robot, camera, execute, import, live, live_robot. Each benchmark
 prints its table (measured figure, target, ratio against a baseline measured
 in the same run); a summary of every target with PASS/FAIL comes last.
 """
@@ -25,7 +25,8 @@ RUNNERS = {"streaming": ("bench_streaming", "run"), "tree": ("bench_tree", "run"
            "batch": ("bench_batch", "run"),
            "sparql": ("bench_sparql", "run"), "store": ("bench_store", "run"), "crosscheck": ("bench_crosscheck", "run"),
            "sim": ("bench_sim", "run"), "robot": ("bench_robot", "run"), "camera": ("bench_camera", "run"),
-           "execute": ("bench_execute", "run"), "import": ("bench_import", "run"), "live": ("bench_live", "run")}
+           "execute": ("bench_execute", "run"), "import": ("bench_import", "run"), "live": ("bench_live", "run"),
+           "live_robot": ("bench_live", "run_robot")}
 ORDER = list(RUNNERS)
 
 
