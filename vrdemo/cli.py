@@ -505,7 +505,8 @@ def cmd_online(args) -> int:
     from vrdemo.live.app import LiveOptions, listen, play
     options = LiveOptions(out_dir=Path(args.out) if args.out else None, min_frames=args.min_frames,
                           speed=args.speed, png=not args.no_png, view=args.view, token=token,
-                          execute=args.execute, robot_seed=args.robot_seed)
+                          execute=args.execute, robot_seed=args.robot_seed,
+                          keep_view=bool(args.recording and args.view))
     model = _model(args, extend=True)
     show = lambda line: print(line, flush=True)         # the events: the command's output
     if args.listen:
@@ -722,7 +723,8 @@ def build_parser() -> argparse.ArgumentParser:
                             "vrdemo reason --out writes")),
         ("--no-png", dict(action="store_true", help="leave the timeline picture out of each session's files")),
         ("--view", dict(type=HostPort(port_only=True), metavar="[HOST:]PORT",
-                        help="serve a live page of the sessions on PORT (loopback; another HOST needs --token)")),
+                        help="serve a live page of the sessions on PORT (loopback; another HOST needs --token); "
+                             "with a RECORDING it stays up after the end, until Ctrl-C")),
         ("--token", dict(metavar="TOKEN", allowed="one word of printable characters",
                          help="what every client and browser must give (default: VRDEMO_TOKEN); needed to "
                               "listen or serve the page beyond loopback")),

@@ -56,6 +56,7 @@ class LiveOptions:
     token: str | None = None
     execute: bool = False
     robot_seed: int = 1
+    keep_view: bool = False         # a file played: the page stays up after its end, until stopped
 
 
 @dataclass(frozen=True)
@@ -237,7 +238,27 @@ def play(model, path, name: str, options: LiveOptions, say: Callable[[str], None
             session.close("stopped")
             raise
         summary = session.close("stopped" if stop is not None and stop.is_set() else None)
+        if options.view is not None and options.keep_view:
+            say("the recording has ended; the page stays up until Ctrl-C")
+            _wait(stop)
         return LiveRun(summary, getattr(session, "report", None))
+
+
+def _wait(stop: threading.Event | None) -> None:
+    """Until ``stop`` is set, or Ctrl-C (SIGINT) or SIGTERM."""
+    import signal
+    stop = stop or threading.Event()
+    old = signal.getsignal(signal.SIGTERM) if threading.current_thread() is threading.main_thread() else None
+    if old is not None:
+        signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    try:
+        while not stop.wait(0.2):
+            pass
+    except KeyboardInterrupt:
+        pass
+    finally:
+        if old is not None:
+            signal.signal(signal.SIGTERM, old)
 
 
 def listen(model, host: str, port: int, options: LiveOptions, say: Callable[[str], None],

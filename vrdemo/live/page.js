@@ -64,6 +64,8 @@ function newSession(name) {
   s.planBody = el("tbody");
   s.planNone = el("p", {class: "none", text: "No step is final yet."});
   s.robot = el("div", {id: id("robot"), class: "robot-text", text: "No robot event yet."});
+  s.robotDetail = el("pre", {id: id("robot-detail"), class: "robot-detail"});
+  s.robotDetail.hidden = true;
   s.snapshot = el("img", {id: id("snapshot"), class: "snapshot", alt: `the robot's view of ${name}`});
   s.snapshot.hidden = true;
   s.files = el("div", {id: id("files"), class: "files"});
@@ -81,7 +83,7 @@ function newSession(name) {
                                         .map((h) => el("th", {text: h})))),
           s.planBody),
         s.planNone),
-      el("div", {class: "robot"}, el("h3", {text: "Robot"}), s.robot, s.snapshot)),
+      el("div", {class: "robot"}, el("h3", {text: "Robot"}), s.robot, s.snapshot, s.robotDetail)),
     s.files);
   // the newest session on top: with the server running one demonstration after another, the one going on now
   document.getElementById("sessions").prepend(s.section);
@@ -181,8 +183,15 @@ const handlers = {
       row.dataset.robot = e.status;
       row.querySelector("td.robot").textContent = e.status + delay;
     }
-    s.robot.dataset.step = e.step; s.robot.dataset.status = e.status;
-    s.robot.textContent = `${e.step}: ${e.status}${delay}${e.detail ? " · " + e.detail : ""}`;
+    s.robot.dataset.step = e.step ?? ""; s.robot.dataset.status = e.status;
+    if (e.status === "finished") {          // the end: the verdict in a line, the report below it
+      s.robot.textContent = e.ok ? "finished: the robot's assembly matches the demonstration"
+                                 : "finished: the robot did NOT build what was demonstrated";
+    } else {
+      s.robot.textContent = `${e.step}: ${e.status}${delay}`;
+    }
+    s.robotDetail.textContent = e.detail || "";
+    s.robotDetail.hidden = !e.detail;
     // a new picture may come with every robot event; the counter defeats the cache
     s.robotCount += 1;
     s.snapshot.hidden = false;
