@@ -25,7 +25,7 @@ from ..scene import Scene
 from ..thresholds import load_thresholds
 from .motion import frame_times, sample_segments
 from .persons import Person, get_person, tracking_noise
-from .script import join_step, put_down_step
+from .script import join_step, put_down_step, stack_step
 from .styles import Style, get_style
 from .timeline import HANDS, Plan
 from .truth import truth_at
@@ -112,6 +112,10 @@ def demonstrate(scene: Scene, person: int | Person, seed: int, *, rate_hz: float
         elif step.kind == "put_down":
             put_down_step(plan, A, step.at, step.yaw_deg)
             plan.sync({A: "Idle", B: "Idle"})
+        elif step.kind == "stack":
+            stack_step(plan, A, B, step.blocks, step.height)
+        else:
+            raise ValueError(f"scene {scene.name}: no script for a {step.kind!r} step")
     plan.hold(A, plan.dur(0.6), "Idle")
     plan.sync({A: "Idle", B: "Idle"})
     duration = plan.t[A]

@@ -1,4 +1,4 @@
-"""The assembly script: the phases of a ``join`` step and of a ``put_down`` step.
+"""The assembly script: the phases of a ``join``, a ``put_down`` and a ``stack`` step.
 
 A join (paper section 4.2): the holding hand takes (or keeps) the fixed
 sub-assembly and brings it to the meeting point; the other hand takes the
@@ -8,6 +8,25 @@ segments carry the label the script means; the two-hand phases (waiting,
 approaching, turning, inserting) are written on the plan as the script enters
 and leaves them (:mod:`.truth` says how they become labels). Nothing here reads
 the rules' thresholds.
+
+A stack (scene step ``stack: {blocks: [b1, b2, ...], height: N}``,
+:func:`stack_step`): the person draws the tower from its seeded rng, N of the
+listed blocks in a random order (so the order varies with seed and person;
+the plan keeps it in ``plan.towers``). The first block drawn is the base and
+stays where it lies; for each next block the dominant hand reaches it and
+takes it (Reach, Take), lifts and carries it to a hover pose above the block
+below, its bottom 0.45 to 0.7 of its own height above that block's top,
+aligned with it (centres within 2 mm, turned to it modulo 90 degrees for a
+square footprint, 180 otherwise, within a degree) (PutSomethingSomewhere);
+stops; lowers it straight down until its bottom is 6 to 9 mm above the lower
+block's top, waits for the grip button (both ``Stack``), lets go (the block
+drops those millimetres and rests on the lower one), rests open (Idle) and
+retreats up and back (Release), then rests (Idle). As in a join, the
+person aims at the lower block where it is seen (:mod:`.aim`: watched while
+the block is held still just after the grasp, the correction applied over
+the carry and let go over the retreat). The other hand is Idle
+throughout. The blocks must lie upright (a face on the table); blocks stay
+separate parts (nothing snaps), resting on each other.
 """
 from __future__ import annotations
 
@@ -23,7 +42,15 @@ from .aim import Aim
 from .motion import lerp_motion
 from .timeline import Plan
 
-__all__ = ["join_step", "put_down_step"]
+__all__ = ["join_step", "put_down_step", "stack_step", "STACK_GAP", "STACK_HOVER"]
+
+#: How far above the lower block's top the carried block's bottom is let go (m, uniform):
+#: more than the tracking noise of any person's hand (at most about 5 mm), so the
+#: held block never presses into the lower one, and the drop is a short one.
+STACK_GAP = (0.006, 0.009)
+#: How high above the lower block's top the lowering starts: the carried block's bottom
+#: this fraction of its own height above it (uniform), plus the let-go gap.
+STACK_HOVER = (0.45, 0.7)
 
 
 def _outward(c, part) -> np.ndarray:
@@ -312,3 +339,67 @@ def put_down_step(plan: Plan, A: str, at, yaw_deg=0.0):
     hp, hq = plan.pose[A]
     plan.move(A, hp + np.array([-0.05, 0, 0.12]), hq, plan.dur(0.6), "Release")
     plan.hold(A, plan.dur(0.5), "Idle")
+
+
+def _yaw(q) -> float:
+    x = quat_rotate(np.asarray(q, float), np.array([1.0, 0, 0]))
+    return math.atan2(x[1], x[0])
+
+
+def stack_step(plan: Plan, A: str, B: str, blocks, height: int):
+    """Hand ``B`` builds a tower of ``height`` of ``blocks``, in an order drawn from the
+    person's rng (module docstring); hand ``A`` is idle. Returns the tower's order."""
+    rng = plan.rng
+    order = [blocks[i] for i in rng.permutation(len(blocks))[:height]]
+    plan.towers.append(tuple(order))
+    for lower, top in zip(order, order[1:]):
+        _stack_one(plan, B, top, lower)
+        plan.sync({A: "Idle", B: "Idle"})
+    return order
+
+
+def _stack_one(plan: Plan, B: str, top: str, lower: str):
+    """Hand ``B`` takes ``top`` from the table and sets it down on ``lower``."""
+    rng = plan.rng
+    plan.reach_and_take(B, top)
+    t_watch = plan.segs[B][-1].t0        # the hold just after the (last) grasp: the person looks
+    t_look = plan.t[B]
+    part_offset = tuple(np.array(v, float) for v in plan.offset[B][top])
+    mate_pose = tuple(np.array(v, float) for v in plan.obj[lower])
+    lp, lq = plan.obj[lower]
+    tp, tq = plan.obj[top]
+    lh, th = plan.spec[lower].half, plan.spec[top].half
+    l_top = float(np.max(box_corners(lp, lq, lh)[:, 2]))
+    # turn the block to the lower one's yaw, the nearest way round its footprint's symmetry
+    period = math.pi / 2 if abs(th[0] - th[1]) < 1e-9 and abs(lh[0] - lh[1]) < 1e-9 else math.pi
+    d = _yaw(lq) - _yaw(tq)
+    d = (d + period / 2) % period - period / 2
+    d += float(np.clip(rng.normal(0.0, math.radians(0.4)), -math.radians(1.0), math.radians(1.0)))
+    dq = yaw_quat(d)
+    tq2 = quat_multiply(dq, tq)
+    low_off = float(tp[2] - np.min(box_corners(tp, tq2, th)[:, 2]))        # centre above the bottom
+    t_height = 2.0 * low_off
+    gap = float(rng.uniform(*STACK_GAP))
+    hover = t_height * float(rng.uniform(*STACK_HOVER))
+    err = np.clip(rng.normal(0.0, 0.001, 2), -0.002, 0.002)
+    rest = np.array([lp[0] + err[0], lp[1] + err[1], l_top + low_off])   # resting on the lower block
+    above = rest + np.array([0.0, 0.0, gap + hover])
+    lift = max(0.10, (above[2] - tp[2]) + 0.03)
+    # lift and carry in one movement (the pivot lifted with the hand), to the hover pose
+    plan.carry_to(B, above, dq, tp + np.array([0.0, 0.0, lift]), lift=lift)
+    t_aimed = plan.t[B]
+    # lower it onto the block below, wait for the grip button: Stack
+    hp, hq = plan.pose[B]
+    plan.move(B, hp - np.array([0.0, 0.0, hover]), hq, plan.dur(0.5), "Stack")
+    plan.hold(B, max(0.0, rng.normal(plan.person.grip_delay, 0.02)), "Stack")
+    t_release = plan.t[B]
+    plan.open(B)
+    plan.obj[top] = (rest, quat_normalise(tq2))      # belief: dropped the gap, resting on it
+    plan.hold(B, plan.dur(0.06), "Idle")             # open and still until the hand moves away
+    hp, hq = plan.pose[B]
+    plan.move(B, hp + np.array([-0.05, 0.0, 0.12]), hq, plan.dur(0.6), "Release")
+    # the person sets the block on the lower one where it is seen (:mod:`.aim`): watched
+    # while held still just after the grasp, aimed over the carry, let go over the retreat
+    plan.aims.append(Aim(B, top, lower, mate_pose, part_offset, t_watch, t_look, t_aimed,
+                         t_release, plan.t[B]))
+    plan.hold(B, plan.dur(0.5), "Idle")

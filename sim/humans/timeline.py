@@ -39,6 +39,7 @@ class Plan:
         self.grips: dict[str, list[tuple[float, int]]] = {h: [(0.0, 0)] for h in HANDS}
         self.both: list[tuple[float, float, str]] = []    # (t0, t1, two-hand phase)
         self.aims: list = []                               # :class:`.aim.Aim` of each join
+        self.towers: list[tuple[str, ...]] = []            # each stack step's blocks, base first
         self.obj = {p.id: (np.asarray(p.pos, float), np.asarray(p.quat, float)) for p in scene.parts}
         self.root = {p.id: p.id for p in scene.parts}
         self.held: dict[str, str | None] = {h: None for h in HANDS}

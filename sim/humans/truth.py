@@ -27,9 +27,23 @@ label                      phase       the script's segments
                                        and the wait for the button with the part in place
                                        before the grip opens
 ``PutSomethingSomewhere``  carrying    moving while holding: lift, carry, approach, turn,
-                                       push in, put down
+                                       push in, put down; in a stack step the lift and
+                                       the carry to the hover pose above the lower block
+``Stack``                  stacking    a stack step (:func:`~.script.stack_step`) only:
+                                       from the start of the straight lowering of the
+                                       carried block from its hover pose above the block
+                                       below (its bottom 0.45-0.7 of its height plus the
+                                       let-go gap above that block's top, aligned with
+                                       it) until the grip opens (the frames up to, not
+                                       including, the first frame with the grip open),
+                                       the wait for the button with the block a few mm
+                                       above the lower one included
 ``Release``                releasing   from the grip opening until the retreat stops
 =========================  ==========  ==================================================
+
+``Stack`` is the simulator's own label: the shipped rules define no such
+activity (a recording carries it as any other truth label; the reader does
+not check labels against the rules).
 
 Two hands (``both``): written by the join script only while the bringing hand
 works its part X onto the sub-assembly Y the other hand holds

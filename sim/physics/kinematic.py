@@ -3,7 +3,8 @@
 A closing grip takes the nearest object within the grasp radius (its whole
 sub-assembly follows the hand rigidly); an opening grip lets go, and
 ``scene.snap.plan_snaps`` decides whether the released part snaps onto the part in
-the other hand. A part let go without a snap drops straight onto the table.
+the other hand. A part let go without a snap drops straight onto the table, or
+onto a part under it.
 Contacts are box overlaps within the contact tolerance between parts of
 different sub-assemblies; ``connectable`` lists matching connector pairs of the
 two held sub-assemblies meeting equations 1 and 2.
@@ -22,10 +23,25 @@ __all__ = ["play_kinematic", "contacts_of"]
 
 
 def _drop(state: WorldState, o):
-    """A sub-assembly let go without a snap falls straight onto the table."""
-    low = min(float(np.min(box_corners(*state.pose[m], state.spec[m].half)[:, 2]))
-              for m in state.members(o))
-    dz = state.scene.table.top - low
+    """A sub-assembly let go without a snap falls straight down onto the table, or onto
+    the highest top of another part (its box's corners' top) under it: one whose
+    footprint (the boxes' corners' x-y extents) overlaps the falling parts' and
+    whose top is no higher than their bottom (a block set down on a block rests on it)."""
+    members = state.members(o)
+    corners = [box_corners(*state.pose[m], state.spec[m].half) for m in members]
+    low = min(float(np.min(c[:, 2])) for c in corners)
+    lo_xy = np.min([c[:, :2].min(axis=0) for c in corners], axis=0)
+    hi_xy = np.max([c[:, :2].max(axis=0) for c in corners], axis=0)
+    floor = state.scene.table.top
+    for p in state.pose:
+        if p in members:
+            continue
+        c = box_corners(*state.pose[p], state.spec[p].half)
+        top = float(np.max(c[:, 2]))
+        if floor < top <= low + 1e-6 and np.all(c[:, :2].min(axis=0) < hi_xy) \
+                and np.all(c[:, :2].max(axis=0) > lo_xy):
+            floor = top
+    dz = floor - low
     if abs(dz) > 1e-9:
         for m in state.members(o):
             p, q = state.pose[m]

@@ -182,7 +182,7 @@ def load_scene(name_or_path: str | os.PathLike) -> Scene:
     for i, s in enumerate(doc.get("steps", []) or []):
         entry = f"steps[{i}]"
         if not isinstance(s, dict) or len(s) != 1:
-            raise SceneError(f"{path}: {entry}: expected one of 'join', 'put_down'")
+            raise SceneError(f"{path}: {entry}: expected one of 'join', 'put_down', 'stack'")
         (kind, val), = s.items()
         if kind == "join":
             if not isinstance(val, dict) or set(val) != {"bring", "onto"}:
@@ -199,6 +199,19 @@ def load_scene(name_or_path: str | os.PathLike) -> Scene:
             yaw = val.get("yaw_deg", 0.0) if isinstance(val, dict) else 0.0
             steps.append(Step("put_down", at=_vec(path, f"{entry}.put_down.at", at, 2),
                               yaw_deg=_vec(path, f"{entry}.put_down.yaw_deg", [yaw], 1)[0]))
+        elif kind == "stack":
+            if not isinstance(val, dict) or not set(val) <= {"blocks", "height"} or "blocks" not in val:
+                raise SceneError(f"{path}: {entry}.stack: expected 'blocks' (and 'height')")
+            blocks = val["blocks"]
+            if not isinstance(blocks, list) or len(blocks) < 2 or len(set(map(str, blocks))) != len(blocks):
+                raise SceneError(f"{path}: {entry}.stack.blocks: expected a list of 2 or more distinct objects")
+            for b in blocks:
+                if str(b) not in by_id:
+                    raise SceneError(f"{path}: {entry}.stack.blocks: unknown object {b!r}")
+            height = val.get("height", len(blocks))
+            if isinstance(height, bool) or not isinstance(height, int) or not 2 <= height <= len(blocks):
+                raise SceneError(f"{path}: {entry}.stack.height: expected an integer from 2 to {len(blocks)}")
+            steps.append(Step("stack", blocks=tuple(str(b) for b in blocks), height=int(height)))
         else:
             raise SceneError(f"{path}: {entry}: unknown step {kind!r}")
     return Scene(name=str(doc.get("name", path.stem)), path=str(path), task=str(doc.get("task", "")),

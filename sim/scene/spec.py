@@ -59,12 +59,16 @@ class Table:
 @dataclass(frozen=True)
 class Step:
     """``join``: bring ``bring`` (object.connector, from the table) onto ``onto``
-    (held by the other hand); ``put_down``: lay the held assembly at ``at``."""
+    (held by the other hand); ``put_down``: lay the held assembly at ``at``;
+    ``stack``: build a tower of ``height`` of the parts ``blocks``, in an order
+    the person draws (:func:`~vrdemo.sim.humans.script.stack_step`)."""
     kind: str
     bring: str = ""
     onto: str = ""
     at: tuple[float, float] = (0.0, 0.0)
     yaw_deg: float = 0.0
+    blocks: tuple[str, ...] = ()
+    height: int = 0
 
 
 @dataclass(frozen=True)
