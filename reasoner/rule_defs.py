@@ -13,7 +13,8 @@ from collections import namedtuple
 from .errors import VrdemoError
 
 __all__ = ["RulesError", "Thresholds", "HandThresholds", "AttributeDef", "ActivityDef", "PrimitiveDef",
-           "PlanDef", "Rules", "SCOPES", "ROLES", "FEATURES", "REQUIRED_THRESHOLDS"]
+           "PlanDef", "Rules", "SCOPES", "ROLES", "FEATURES", "REQUIRED_THRESHOLDS", "EFFECT_TESTS",
+           "NotNewDef", "EffectDef", "OnTopOfDef", "UnknownDef"]
 
 SCOPES = ("hand", "both")
 #: What an activity does for a plan (see :attr:`ActivityDef.role`).
@@ -131,6 +132,10 @@ class ActivityDef:
     #: m/s: a hand movement of this activity comes to rest below this speed
     #: (:mod:`~.onsets`); None: the rules' ``settle_floor`` threshold.
     settle_floor: float | None = None
+    #: The effects the activity produces on the parts it lets go of (names of the rules'
+    #: ``unknown.effects``, ``rules/unknown.yaml``): a release whose effect none of the
+    #: activities around it produce is unknown (:mod:`~.unknown`).
+    produces: tuple[str, ...] = ()
 
     @property
     def pattern(self) -> dict[str, str]:
@@ -138,6 +143,71 @@ class ActivityDef:
 
     def matches(self, values: dict[str, str]) -> bool:
         return all(values.get(a) == v for a, v in self.when)
+
+
+#: How an effect of ``unknown.effects`` is established after a release (:mod:`~.unknown`):
+#: ``snap`` (the part is joined: a snap, given or derived, names it at the release),
+#: ``relation`` (a derived relation of ``unknown.relations`` holds between the part and
+#: another), ``otherwise`` (none of the effects before it holds).
+EFFECT_TESTS = ("snap", "relation", "otherwise")
+
+
+@dataclass(frozen=True)
+class NotNewDef:
+    """A combination of attribute values no activity defines, left undefined on purpose: its runs
+    are no activity, not a new one (``unknown.patterns.not_new``)."""
+    scope: str
+    when: tuple[tuple[str, str], ...]
+    why: str = ""
+    source: str = ""
+
+    def matches(self, values: dict[str, str]) -> bool:
+        return all(values.get(a) == v for a, v in self.when)
+
+
+@dataclass(frozen=True)
+class EffectDef:
+    """An effect a release can have on the part let go (``unknown.effects``), in precedence order."""
+    name: str
+    test: str                  # one of EFFECT_TESTS
+    relation: str = ""         # for test "relation": the relation's name
+    description: str = ""
+
+
+@dataclass(frozen=True)
+class OnTopOfDef:
+    """``on_top_of(a, b)``: a rests on b's top face (``unknown.relations.on_top_of``).
+
+    ``gap`` is a's lowest point minus b's highest point, in metres: it must lie
+    within ``[gap_min, gap_max]``; a's centre, seen from b's frame, lies over
+    b's upward face, at least ``inset`` m inside its edges; that face's normal
+    is within ``max_tilt`` radians of straight up.
+    """
+    gap_min: float
+    gap_max: float
+    inset: float
+    max_tilt: float
+
+
+@dataclass(frozen=True)
+class UnknownDef:
+    """What makes a segment unknown (``rules/unknown.yaml``, ``unknown:``)."""
+    #: s: a run of frames no definition covers, shorter than this, is a fragment (not reported)
+    min_duration: float
+    not_new: tuple[NotNewDef, ...]
+    effects: tuple[EffectDef, ...]
+    #: s after a release at which the part's pose is read (it has come to rest)
+    settle: float
+    #: s either side of the release within which a snap naming the part joins it
+    snap_window: float
+    on_top_of: OnTopOfDef
+    sources: tuple[str, ...] = ()
+
+    def effect(self, name: str) -> EffectDef:
+        for e in self.effects:
+            if e.name == name:
+                return e
+        raise KeyError(name)
 
 
 @dataclass(frozen=True)
@@ -175,6 +245,8 @@ class Rules:
     #: The plan library (``rules/plans.yaml``): primitives by name, plans by activity name.
     primitives: dict = field(default_factory=dict, compare=False)
     plans: dict = field(default_factory=dict, compare=False)
+    #: What makes a segment unknown (``rules/unknown.yaml``); None when no rules file says.
+    unknown: UnknownDef | None = field(default=None, compare=False)
 
     def plan_for(self, activity: str) -> PlanDef:
         """The plan of ``activity`` (or an alias); a :class:`RulesError` says when there is none.

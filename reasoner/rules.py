@@ -27,8 +27,9 @@ from typing import Iterable
 
 import yaml
 
-from .rule_defs import (FEATURES, REQUIRED_THRESHOLDS, ROLES, SCOPES, ActivityDef, AttributeDef, PlanDef,
-                        PrimitiveDef, Rules, RulesError, Thresholds)
+from .rule_defs import (EFFECT_TESTS, FEATURES, REQUIRED_THRESHOLDS, ROLES, SCOPES, ActivityDef, AttributeDef,
+                        EffectDef, NotNewDef, OnTopOfDef, PlanDef, PrimitiveDef, Rules, RulesError, Thresholds,
+                        UnknownDef)
 
 __all__ = ["RulesError", "Thresholds", "AttributeDef", "ActivityDef", "PrimitiveDef", "PlanDef", "Rules", "load_rules",
            "parse_rules", "packaged_rules", "SCOPES", "ROLES", "FEATURES", "REQUIRED_THRESHOLDS", "packaged_rules_dir"]
@@ -77,9 +78,10 @@ def _value_str(v) -> str:
     return str(v)
 
 
-_SECTIONS = {"version", "thresholds", "attributes", "activities", "plans", "primitives", "learnt", "report_order"}
+_SECTIONS = {"version", "thresholds", "attributes", "activities", "plans", "primitives", "learnt", "report_order",
+             "unknown"}
 _ACTIVITY_KEYS = ("name", "scope", "when", "aliases", "description", "role", "colour", "min_duration",
-                  "settle_floor")
+                  "settle_floor", "produces")
 
 
 def parse_rules(docs: list[tuple[str, object]]) -> Rules:
@@ -94,6 +96,7 @@ def parse_rules(docs: list[tuple[str, object]]) -> Rules:
     primitives: dict[str, PrimitiveDef] = {}
     raw_plans: list[tuple[str, int, object]] = []
     extra: dict = {}
+    raw_unknown: list[tuple[str, object]] = []
     for src, doc in docs:
         if doc is None:
             continue
@@ -109,6 +112,8 @@ def parse_rules(docs: list[tuple[str, object]]) -> Rules:
             raw_plans.extend((src, i, plan) for i, plan in enumerate(doc["plans"]))
         if doc.get("learnt") is not None:
             extra.setdefault("learnt", []).append((src, doc["learnt"]))
+        if doc.get("unknown") is not None:
+            raw_unknown.append((src, doc["unknown"]))
     _check_thresholds(thresholds, docs[0][0] if docs else "rules")
     _check_features(attributes)
     names = _Names()
@@ -116,8 +121,10 @@ def parse_rules(docs: list[tuple[str, object]]) -> Rules:
     _check_overlaps(activities, attributes)
     order = _order(report_order, names.all, activities)
     plans = _parse_plans(raw_plans, primitives, names.all)
+    unknown = _parse_unknown(raw_unknown, attributes)
+    _check_produces(activities, unknown)
     return Rules(Thresholds(**thresholds), tuple(attributes.values()), tuple(activities),
-                 tuple(s for s, _ in docs), extra, order, primitives, plans)
+                 tuple(s for s, _ in docs), extra, order, primitives, plans, unknown)
 
 
 def _check_document(src: str, doc) -> None:
@@ -239,8 +246,14 @@ def _parse_activity(src: str, i: int, act, attributes: dict) -> ActivityDef:
         raise RulesError(f"{where}: aliases must be a list of names")
     if not all(isinstance(al, str) and al for al in aliases):
         raise RulesError(f"{where}: aliases must be names")
+    produces = act.get("produces") or []
+    if isinstance(produces, str):
+        produces = [produces]
+    if not isinstance(produces, list) or not all(isinstance(e, str) and e for e in produces):
+        raise RulesError(f"{where}: produces must be a list of effect names")
     return ActivityDef(name, scope, _pattern(where, scope, act.get("when"), attributes), tuple(aliases),
-                       str(act.get("description", "")).strip(), src, role, colour, min_duration, settle)
+                       str(act.get("description", "")).strip(), src, role, colour, min_duration, settle,
+                       tuple(dict.fromkeys(produces)))
 
 
 def _pattern(where: str, scope: str, when, attributes: dict) -> tuple[tuple[str, str], ...]:
@@ -367,6 +380,130 @@ def _parse_plans(raw_plans, primitives: dict, names: dict) -> dict:
         activity = names[plan["activity"]]
         plans[activity] = PlanDef(activity, tuple(steps), src)
     return plans
+
+
+_UNKNOWN_KEYS = {"patterns": {"min_duration", "not_new"}, "release": {"settle", "snap_window"},
+                 "effects": None, "relations": {"on_top_of"}}
+_ON_TOP_KEYS = ("gap_min", "gap_max", "inset", "max_tilt")
+
+
+def _parse_unknown(raw: list[tuple[str, object]], attributes: dict) -> UnknownDef | None:
+    """The ``unknown:`` sections, merged: a later file's value of a key overrides an earlier one's,
+    its ``not_new`` entries add to the earlier ones, and its ``effects`` list replaces theirs."""
+    if not raw:
+        return None
+    vals: dict = {}
+    not_new: list[NotNewDef] = []
+    effects: list[EffectDef] | None = None
+    for src, sec in raw:
+        where = f"{src}: unknown"
+        if not isinstance(sec, dict):
+            raise RulesError(f"{where}: must be a mapping with {', '.join(_UNKNOWN_KEYS)}")
+        for key, body in sec.items():
+            if key not in _UNKNOWN_KEYS:
+                raise RulesError(f"{where}: unknown key {key!r} (expected one of {', '.join(_UNKNOWN_KEYS)})")
+            if key == "effects":
+                effects = _parse_effects(f"{where}.effects", body)
+                continue
+            if not isinstance(body, dict):
+                raise RulesError(f"{where}.{key}: must be a mapping")
+            for k, v in body.items():
+                if k not in _UNKNOWN_KEYS[key]:
+                    raise RulesError(f"{where}.{key}: unknown key {k!r} "
+                                     f"(expected one of {', '.join(sorted(_UNKNOWN_KEYS[key]))})")
+                if k == "not_new":
+                    not_new += _parse_not_new(f"{where}.patterns.not_new", src, v, attributes)
+                elif k == "on_top_of":
+                    if not isinstance(v, dict):
+                        raise RulesError(f"{where}.relations.on_top_of: must map {', '.join(_ON_TOP_KEYS)} to numbers")
+                    for kk, vv in v.items():
+                        if kk not in _ON_TOP_KEYS:
+                            raise RulesError(f"{where}.relations.on_top_of: unknown key {kk!r} "
+                                             f"(expected one of {', '.join(_ON_TOP_KEYS)})")
+                        if isinstance(vv, bool) or not isinstance(vv, (int, float)) or vv != vv:
+                            raise RulesError(f"{where}.relations.on_top_of.{kk}: must be a number, got {vv!r}")
+                        vals[f"on_top_of.{kk}"] = (src, float(vv))
+                else:
+                    vals[f"{key}.{k}"] = (src, _number(f"{where}.{key}", k, v, "number of seconds"))
+    need = ["patterns.min_duration", "release.settle", "release.snap_window"] + [f"on_top_of.{k}" for k in _ON_TOP_KEYS]
+    first = raw[0][0]
+    missing = [k for k in need if k not in vals]
+    if missing:
+        raise RulesError(f"{first}: unknown: missing {', '.join(missing)}")
+    if effects is None:
+        raise RulesError(f"{first}: unknown: missing effects")
+    v = {k: x for k, (_, x) in vals.items()}
+    top = OnTopOfDef(*(v[f"on_top_of.{k}"] for k in _ON_TOP_KEYS))
+    if top.gap_min > top.gap_max:
+        raise RulesError(f"{vals['on_top_of.gap_min'][0]}: unknown.relations.on_top_of: gap_min ({top.gap_min:g}) "
+                         f"must not be above gap_max ({top.gap_max:g})")
+    if top.inset < 0 or not 0 <= top.max_tilt <= 1.5708:
+        raise RulesError(f"{vals['on_top_of.inset'][0]}: unknown.relations.on_top_of: inset must be >= 0 and "
+                         f"max_tilt between 0 and pi/2")
+    for e in effects:
+        if e.test == "relation" and e.relation != "on_top_of":
+            raise RulesError(f"{first}: unknown.effects: effect {e.name!r}: unknown relation {e.relation!r} "
+                             f"(defined: on_top_of)")
+    return UnknownDef(v["patterns.min_duration"], tuple(not_new), tuple(effects), v["release.settle"],
+                      v["release.snap_window"], top, tuple(dict.fromkeys(src for src, _ in raw)))
+
+
+def _parse_not_new(where: str, src: str, entries, attributes: dict) -> list[NotNewDef]:
+    if not isinstance(entries, list):
+        raise RulesError(f"{where}: must be a list of {{scope, when, why}}")
+    out = []
+    for i, e in enumerate(entries):
+        w = f"{where}[{i}]"
+        if not isinstance(e, dict):
+            raise RulesError(f"{w}: must be a mapping with scope, when and why")
+        for key in e:
+            if key not in ("scope", "when", "why"):
+                raise RulesError(f"{w}: unknown key {key!r}")
+        scope = e.get("scope", "hand")
+        if scope not in SCOPES:
+            raise RulesError(f"{w}: unknown scope {scope!r} (expected hand or both)")
+        why = e.get("why")
+        if not isinstance(why, str) or not why.strip():
+            raise RulesError(f"{w}: needs a why (what the frames are, and why they are no activity)")
+        out.append(NotNewDef(scope, _pattern(w, scope, e.get("when"), attributes), why.strip(), src))
+    return out
+
+
+def _parse_effects(where: str, entries) -> list[EffectDef]:
+    if not isinstance(entries, list) or not entries:
+        raise RulesError(f"{where}: must be a list of effects, in precedence order")
+    out: dict[str, EffectDef] = {}
+    for i, e in enumerate(entries):
+        w = f"{where}[{i}]"
+        if not isinstance(e, dict) or not isinstance(e.get("name"), str) or not e["name"]:
+            raise RulesError(f"{w}: an effect needs a name")
+        for key in e:
+            if key not in ("name", "holds", "relation", "description"):
+                raise RulesError(f"{w}: unknown key {key!r}")
+        test = e.get("holds")
+        if test not in EFFECT_TESTS:
+            raise RulesError(f"{w}: holds must be one of {', '.join(EFFECT_TESTS)}, got {test!r}")
+        rel = e.get("relation", "")
+        if (test == "relation") != bool(rel):
+            raise RulesError(f"{w}: relation is given with (and only with) holds: relation")
+        if e["name"] in out:
+            raise RulesError(f"{w}: effect {e['name']!r} named twice")
+        out[e["name"]] = EffectDef(e["name"], test, str(rel), str(e.get("description", "")).strip())
+    if list(out.values())[-1].test != "otherwise":
+        raise RulesError(f"{where}: the last effect must hold otherwise (every release has an effect)")
+    return list(out.values())
+
+
+def _check_produces(activities, unknown: UnknownDef | None) -> None:
+    """Every effect an activity produces is one of the rules' effects."""
+    if unknown is None:
+        return
+    names = [e.name for e in unknown.effects]
+    for a in activities:
+        for e in a.produces:
+            if e not in names:
+                raise RulesError(f"{a.source}: activity {a.name!r}: produces {e!r}, which is not an effect "
+                                 f"of the rules (unknown.effects: {', '.join(names)})")
 
 
 def _fmt(point: dict) -> str:

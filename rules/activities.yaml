@@ -12,6 +12,9 @@
 # `settle_floor` (m/s, hand movements; default: the threshold settle_floor):
 # the movement's last frames, while its speed falls to rest, stay the
 # movement's down to this speed (reasoner/onsets.py).
+# `produces` (default none): the effects (rules/unknown.yaml, unknown.effects)
+# the activity can leave on a part its hand lets go of; a release whose effect
+# no activity around it produces is unknown (reasoner/unknown.py).
 version: 1
 # The order of reports and pictures: the paper's table 5, then the rest.
 report_order: [Reach, Take, Release, Idle, Approach, Revolve, PinInHole]
@@ -34,6 +37,8 @@ activities:
     min_duration: 0.15
     colour: "#ff7f0e"
     aliases: [Grasp]
+    # a part taken and let go again without carrying it lies where it was
+    produces: [rests]
     when: {Moving: NotMove, ObjectInHand: Something, ObjectActedOn: "Null", HandState: Close}
   - name: Release
     scope: hand
@@ -50,6 +55,7 @@ activities:
     # no activity: the tree calls it unknown (a user may define it: the
     # README's Hover). Where such frames only start or end a carry, slower
     # than speed_on, the onset stage gives them to it (reasoner/onsets.py).
+    produces: [rests]
     when: {Moving: Move, ObjectInHand: Something, HandState: Close}
   # Two hands (table 4). Both hands hold parts of different sub-assemblies.
   # ObjectDistance far and moving (carrying the rod towards the node, still
@@ -83,6 +89,7 @@ activities:
     role: join
     colour: "#e377c2"
     aliases: [Pin-in-hole, Pin-in-Hole]
+    produces: [joined]
     # Moving and CollideFlag left out: connectable parts that are close are
     # being joined, whether the hands pause or the boxes touch yet.
     when: {ObjectDistance: close, ConnectFlag: "True"}

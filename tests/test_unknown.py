@@ -1,0 +1,234 @@
+"""Segments no known activity explains (reasoner/unknown.py, rules/unknown.yaml, docs/unknown.md)."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from builders import header_dict, write_lines
+from vrdemo.reasoner.pipeline import reason
+from vrdemo.reasoner.rules import RulesError, load_rules
+from vrdemo.reasoner.tree import load_model, train_model
+from vrdemo.reasoner.unknown import on_top_gap, unknown_segments, uncovered_codes
+
+ROOT = Path(__file__).parent.parent
+EXAMPLES = sorted((ROOT / "sim" / "examples").glob("*.jsonl.gz"))
+BLOCK = (0.05, 0.05, 0.05)
+UP = (0.0, 0.0, 0.0, 1.0)
+RATE = 90.0
+#: 0.035 m above a carried block's centre: the hand holds it by its top (grasp_radius 10 cm)
+GRIP_ABOVE = 0.035
+
+
+@pytest.fixture(scope="module")
+def rules():
+    return load_rules()
+
+
+@pytest.fixture(scope="module")
+def model(rules):
+    return load_model(None, rules)
+
+
+def _min_jerk(a, b, n):
+    s = np.linspace(0.0, 1.0, n)
+    s = 10 * s ** 3 - 15 * s ** 4 + 6 * s ** 5
+    return np.asarray(a, float) + np.outer(s, np.asarray(b, float) - np.asarray(a, float))
+
+
+def blocks_recording(path, goal, *, air_grip=False):
+    """One right hand, three 5 cm blocks on the table: the hand reaches block_2, grips it, carries
+    it to ``goal`` (its centre), sets it down, opens and retreats. With ``air_grip``, the hand then
+    closes its grip on nothing and waves it about for a second."""
+    blocks = {"block_1": (0.0, 0.0, 0.025), "block_2": (0.3, 0.0, 0.025), "block_3": (-0.3, 0.2, 0.025)}
+    objects = [{"id": b, "type": "block", "size": list(BLOCK)} for b in blocks]
+    lines = [header_dict(objects=objects, hands=("right",), task="blocks")]
+    hand, grip, carried = [], [], []          # per frame: hand position, grip, block_2's position or None
+
+    def still(p, n, g, b2=None):
+        for _ in range(n):
+            hand.append(np.asarray(p, float))
+            grip.append(g)
+            carried.append(None if b2 is None else np.asarray(b2, float))
+
+    start = np.array([0.3, -0.35, 0.25])
+    above_b2 = np.array(blocks["block_2"]) + [0, 0, GRIP_ABOVE]
+    still(start, 45, 0)                                           # idle
+    for p in _min_jerk(start, above_b2, 72):                      # reach
+        still(p, 1, 0)
+    still(above_b2, 18, 0)
+    still(above_b2, 27, 1, blocks["block_2"])                     # grip: take
+    b2_path = np.vstack([_min_jerk(blocks["block_2"], [0.15, 0.0, 0.16], 50),
+                         _min_jerk([0.15, 0.0, 0.16], goal, 58)])
+    for b in b2_path:                                             # carry and set down
+        still(b + [0, 0, GRIP_ABOVE], 1, 1, b)
+    goal = np.asarray(goal, float)
+    still(goal + [0, 0, GRIP_ABOVE], 27, 1, goal)                 # rests in the hand, set down
+    still(goal + [0, 0, GRIP_ABOVE], 18, 0)                       # opens
+    away = goal + [0.0, -0.3, 0.25]
+    for p in _min_jerk(goal + [0, 0, GRIP_ABOVE], away, 72):      # retreats
+        still(p, 1, 0)
+    still(away, 45, 0)
+    if air_grip:                                                  # an empty fist waved about
+        still(away, 18, 1)
+        wave = away + np.outer(np.sin(np.linspace(0, 2 * np.pi, 90)), [0.12, 0.0, 0.0])
+        for p in wave:
+            still(p, 1, 1)
+        still(away, 18, 1)
+        still(away, 27, 0)
+    b2 = np.array(blocks["block_2"], float)
+    for k, (p, g, c) in enumerate(zip(hand, grip, carried)):
+        f = {"t": round(k / RATE, 6), "hands": {"right": {"pos": [float(x) for x in p], "quat": list(UP),
+                                                           "grip": g}}}
+        if k == 0:
+            f["objects"] = {b: {"pos": list(pos), "quat": list(UP)} for b, pos in blocks.items()}
+        if c is not None:
+            b2 = c
+            f["objects"] = {"block_2": {"pos": [float(x) for x in b2], "quat": list(UP)}}
+        lines.append(f)
+    return write_lines(path, lines)
+
+
+ON_BLOCK_1 = (0.0, 0.0, 0.075)        # 5 cm above block_1's centre: resting on its top
+ON_TABLE = (0.0, 0.2, 0.025)          # beside block_1, on the table
+
+
+@pytest.fixture(scope="module")
+def stacked(tmp_path_factory, model, rules):
+    path = blocks_recording(tmp_path_factory.mktemp("unknown") / "stack.jsonl", ON_BLOCK_1)
+    res = reason(path, model)
+    return res, unknown_segments(res, rules, model=model)
+
+
+def test_setting_a_block_down_on_another_is_an_effect_no_activity_produces(stacked):
+    res, unknown = stacked
+    assert [u.effect["effect"] for u in unknown] == ["on_top_of"], [u.why for u in unknown]
+    u = unknown[0]
+    assert u.effect["relation"] == "on_top_of" and u.effect["objects"] == ["block_2", "block_1"]
+    assert u.objects == ("block_2", "block_1") and u.pattern is None and u.channel == "right"
+    assert abs(u.effect["gap_m"]) < 1e-6
+    # the set-down segment: the one that ends where the hand lets go of block_2
+    released = int(np.flatnonzero(res.in_hand[:, 0] == 1)[-1])
+    assert u.end == released and u.activity in {"Take", "PutSomethingSomewhere"}
+    assert u.t_start == res.t[u.start] and u.t_end == res.t[u.end]
+    assert "on_top_of(block_2, block_1)" in u.why and "Stack" not in u.why
+
+
+def test_the_same_set_down_on_the_table_is_no_unknown(tmp_path, model, rules):
+    res = reason(blocks_recording(tmp_path / "table.jsonl", ON_TABLE), model)
+    assert unknown_segments(res, rules, model=model) == []
+    explained = unknown_segments(res, rules, model=model, explained=True)
+    assert [u.effect["effect"] for u in explained] == ["rests"]
+    assert explained[0].why.startswith("explained:")
+
+
+def test_an_activity_that_declares_the_effect_explains_it(tmp_path, stacked):
+    """Once the rules say an activity produces on_top_of, the set-down is explained: the criterion
+    is the rules', not the code's."""
+    res, _ = stacked
+    d = tmp_path / "user"
+    d.mkdir()
+    src = (ROOT / "rules" / "activities.yaml").read_text()
+    (d / "activities.yaml").write_text(src.replace("produces: [rests]", "produces: [rests, on_top_of]"))
+    for name in ("attributes.yaml", "plans.yaml", "unknown.yaml"):
+        (d / name).write_text((ROOT / "rules" / name).read_text())
+    mine = load_rules([d], packaged=False)
+    assert unknown_segments(res, mine) == []
+
+
+def test_an_attribute_pattern_no_definition_covers_is_reported_with_it(tmp_path, model, rules):
+    res = reason(blocks_recording(tmp_path / "fist.jsonl", ON_TABLE, air_grip=True), model)
+    unknown = unknown_segments(res, rules, model=model)
+    assert [u.pattern is not None for u in unknown] == [True], [u.why for u in unknown]
+    u = unknown[0]
+    assert u.channel == "right" and u.effect is None and u.activity is None
+    assert u.pattern == {"Moving": "Move", "ObjectInHand": "Null", "ObjectActedOn": "Null", "HandState": "Close"}
+    labels = res.labels("right")
+    assert all(x is None for x in labels[u.start:u.end + 1])
+    assert u.t_end - u.t_start >= rules.unknown.min_duration - 1 / RATE
+    assert "Moving=Move" in u.why
+    # the combination is no definition's and the model has learnt no activity there
+    assert model.classify("hand", u.pattern) is None
+
+
+def test_a_user_definition_of_the_pattern_makes_it_known(tmp_path):
+    d = tmp_path / "user"
+    d.mkdir()
+    (d / "fist.yaml").write_text("activities:\n  - name: ShakeFist\n    scope: hand\n"
+                                 "    when: {Moving: Move, ObjectInHand: 'Null', ObjectActedOn: 'Null', "
+                                 "HandState: Close}\n")
+    mine = load_rules([d])
+    m = train_model(mine)
+    res = reason(blocks_recording(tmp_path / "fist.jsonl", ON_TABLE, air_grip=True), m)
+    assert "ShakeFist" in {s.activity for s in res.segments}
+    assert unknown_segments(res, mine, model=m) == []
+
+
+def test_a_not_new_entry_of_the_rules_explains_a_pattern(tmp_path, model):
+    d = tmp_path / "user"
+    d.mkdir()
+    (d / "unknown.yaml").write_text(
+        "unknown:\n  patterns:\n    not_new:\n      - scope: hand\n"
+        "        when: {ObjectInHand: 'Null', HandState: Close}\n"
+        "        why: an empty fist does nothing with the parts\n")
+    mine = load_rules([d])
+    res = reason(blocks_recording(tmp_path / "fist.jsonl", ON_TABLE, air_grip=True), model)
+    assert unknown_segments(res, mine, model=model) == []
+    assert len(mine.unknown.not_new) == 2
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.name.split(".")[0])
+def test_no_segment_of_the_shipped_examples_is_unknown(path, model, rules):
+    res = reason(path, model)
+    assert unknown_segments(res, rules, model=model) == []
+    # every release of the examples is explained: a join by PinInHole, a put-down by the hand's activity
+    effects = {u.effect["effect"] for u in unknown_segments(res, rules, model=model, explained=True)}
+    assert effects <= {"joined", "rests"} and effects
+
+
+def test_the_relation_on_top_of(rules):
+    top = rules.unknown.on_top_of
+    below = (0.0, 0.0, 0.025)
+    assert on_top_gap((0, 0, 0.075), UP, BLOCK, below, UP, BLOCK, top) == pytest.approx(0.0)
+    assert on_top_gap((0.02, 0.02, 0.08), UP, BLOCK, below, UP, BLOCK, top) == pytest.approx(0.005)
+    assert on_top_gap((0, 0, 0.09), UP, BLOCK, below, UP, BLOCK, top) is None          # 15 mm above
+    assert on_top_gap((0.03, 0, 0.075), UP, BLOCK, below, UP, BLOCK, top) is None      # centre past the edge
+    assert on_top_gap(below, UP, BLOCK, (0, 0, 0.075), UP, BLOCK, top) is None         # below, not on top
+    # a rod lying across a block (turned 90 degrees about z): its long box still counts
+    yaw = (0.0, 0.0, float(np.sin(np.pi / 4)), float(np.cos(np.pi / 4)))
+    assert on_top_gap((0, 0, 0.06), yaw, (0.3, 0.02, 0.02), below, UP, BLOCK, top) == pytest.approx(0.0)
+    # a block tilted 30 degrees about x: its upward face is no top face
+    tilt = (float(np.sin(np.pi / 12)), 0.0, 0.0, float(np.cos(np.pi / 12)))
+    assert on_top_gap((0, 0, 0.09), UP, BLOCK, below, tilt, BLOCK, top) is None
+
+
+def test_the_criteria_are_the_rules(rules):
+    u = rules.unknown
+    assert [e.name for e in u.effects] == ["joined", "on_top_of", "rests"]
+    assert rules.activity("PinInHole").produces == ("joined",)
+    assert rules.activity("PutSomethingSomewhere").produces == ("rests",)
+    assert rules.activity("Reach").produces == ()
+    assert u.min_duration == 0.4 and u.on_top_of.gap_max == 0.01
+    # the two-hand carry far apart is left undefined on purpose; the still hover is not
+    assert {tuple(v.items()) for v in uncovered_codes("both", rules).values()}.isdisjoint(
+        {(("Moving", "Move"), ("ObjectDistance", "far"), ("CollideFlag", "False"), ("ConnectFlag", "False"))})
+    hover = {"Moving": "NotMove", "ObjectInHand": "Something", "ObjectActedOn": "Something", "HandState": "Close"}
+    assert hover in uncovered_codes("hand", rules).values()
+
+
+def _bad(tmp_path, text):
+    (tmp_path / "bad.yaml").write_text(text)
+    with pytest.raises(RulesError) as e:
+        load_rules([tmp_path])
+    assert "bad.yaml" in str(e.value) and "\n" not in str(e.value)
+    return str(e.value)
+
+
+def test_bad_unknown_sections_are_refused(tmp_path):
+    assert "Vanish" in _bad(tmp_path, "activities:\n  - {name: X, scope: hand, when: {Moving: Move, "
+                                      "ObjectInHand: 'Null', ObjectActedOn: 'Null', HandState: Close}, "
+                                      "produces: [Vanish]}\n")
+    assert "gap_min" in _bad(tmp_path, "unknown:\n  relations:\n    on_top_of: {gap_min: 0.02}\n")
+    assert "colour" in _bad(tmp_path, "unknown:\n  colour: red\n")
+    assert "why" in _bad(tmp_path, "unknown:\n  patterns:\n    not_new:\n      - scope: hand\n"
+                                   "        when: {Moving: Move}\n")
+    assert "otherwise" in _bad(tmp_path, "unknown:\n  effects:\n    - {name: joined, holds: snap}\n")
