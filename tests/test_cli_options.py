@@ -174,6 +174,7 @@ STOP_EARLY = {
     "execute": (["{nodir}/p.json", "--snapshot", "{nodir}/a.png"], "existing folder"),
     "export": ([EX, "--rerun", "{nodir}/x.rrd"], "does not exist"),
     "online": ([EX, "--out", "{file}"], "is a file"),
+    "learn": (["{nodir}/r.jsonl"], "no such file"),
 }
 VALUES = ["0", "-1", HUGE, "word", "nan", "1e400"]
 
@@ -313,6 +314,7 @@ BAD_RUNS = [
     "online --send {t}/missing.jsonl 127.0.0.1:9", "online --send {ex} 127.0.0.1:9",
     "online --send {ex} nohost", "online --listen 8.8.8.8:0", "online --listen nohost",
     "online {ex} --view 0.0.0.0:0", "online {ex} --view 70000",
+    "learn {t}/missing.jsonl", "learn {t}/notjson.jsonl", "learn {t}/empty.jsonl", "learn",
 ]
 
 #: Messages written by files outside the command line that still speak the code's words (each is a

@@ -486,6 +486,30 @@ def cmd_export(args) -> int:
     return EXIT_OK
 
 
+def cmd_learn(args) -> int:
+    """The segments of a recording no known activity explains (:mod:`vrdemo.reasoner.unknown`), listed."""
+    from vrdemo.reasoner.unknown import unknown_segments
+    model = _model(args, extend=True)
+    res = _reason_one(args, model, args.recording)
+    _report(args, res)
+    found = unknown_segments(res, model.rules, model=model)
+    if args.json:
+        print(json.dumps({"recording": str(args.recording), "unknown": [u.to_dict() for u in found]}, indent=1))
+        return EXIT_OK
+    if not found:
+        print(f"{Path(args.recording).name}: every segment is explained by a known activity")
+        return EXIT_OK
+    print(f"{Path(args.recording).name}: {len(found)} segment{'s' if len(found) > 1 else ''} no known activity "
+          f"explains (docs/unknown.md)")
+    for u in found:
+        what = (", ".join(f"{k} {v}" for k, v in u.pattern.items()) if u.pattern
+                else f"{u.effect['effect']}({', '.join(u.effect['objects'])})" if u.effect else "")
+        print(f"  {u.t_start:8.3f}-{u.t_end:.3f} s  {u.channel:<5}  recognised {u.activity or 'no activity'}; "
+              f"{', '.join(u.objects) or '-'}; {what}")
+        print(f"      {u.why}")
+    return EXIT_OK
+
+
 def cmd_online(args) -> int:
     """Live recognition (:mod:`vrdemo.live.app`): a file played here, a TCP server, or a file sent to one."""
     ways = [w for w, given in (("RECORDING", args.recording), ("--listen", args.listen), ("--send", args.send))
@@ -706,6 +730,11 @@ def build_parser() -> argparse.ArgumentParser:
         ("--rerun", dict(metavar="OUT.rrd", allowed="a .rrd file", help="write a Rerun recording")),
         ("--mcap", dict(metavar="OUT.mcap", allowed="a .mcap file",
                         help="write an MCAP file with Foxglove's schemas"))])
+    add_command(sub, "learn", cmd_learn, "list the segments of a recording that no known activity explains "
+                "(an attribute pattern no definition covers, an effect no activity produces): the first step "
+                "of learning a new one (docs/unknown.md)", [
+        ("recording", dict(allowed="a .jsonl or .jsonl.gz file", help="recording (.jsonl or .jsonl.gz, spec v1)")),
+        ("--json", dict(action="store_true", help="print them as JSON"))])
     add_command(sub, "online", cmd_online, "recognise a demonstration while it happens: a recording played "
                 "here, or headsets' recordings over TCP; the robot may follow (docs/live.md)", [
         ("recording", dict(nargs="?", metavar="RECORDING", allowed="a .jsonl or .jsonl.gz file",
