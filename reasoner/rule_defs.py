@@ -182,11 +182,18 @@ class OnTopOfDef:
     within ``[gap_min, gap_max]``; a's centre, seen from b's frame, lies over
     b's upward face, at least ``inset`` m inside its edges; that face's normal
     is within ``max_tilt`` radians of straight up.
+
+    Its *approach* (the act of setting a on b, before a is let go) holds where
+    a is over b's upward face, its centre at least ``approach_inset`` m inside
+    the face's edges, and a's lowest point lies from ``gap_min`` up to
+    ``approach_height`` times a's own height above b's highest point.
     """
     gap_min: float
     gap_max: float
     inset: float
     max_tilt: float
+    approach_height: float
+    approach_inset: float
 
 
 @dataclass(frozen=True)

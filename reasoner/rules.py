@@ -384,7 +384,7 @@ def _parse_plans(raw_plans, primitives: dict, names: dict) -> dict:
 
 _UNKNOWN_KEYS = {"patterns": {"min_duration", "not_new"}, "release": {"settle", "snap_window"},
                  "effects": None, "relations": {"on_top_of"}}
-_ON_TOP_KEYS = ("gap_min", "gap_max", "inset", "max_tilt")
+_ON_TOP_KEYS = ("gap_min", "gap_max", "inset", "max_tilt", "approach_height", "approach_inset")
 
 
 def _parse_unknown(raw: list[tuple[str, object]], attributes: dict) -> UnknownDef | None:
@@ -440,6 +440,9 @@ def _parse_unknown(raw: list[tuple[str, object]], attributes: dict) -> UnknownDe
     if top.inset < 0 or not 0 <= top.max_tilt <= 1.5708:
         raise RulesError(f"{vals['on_top_of.inset'][0]}: unknown.relations.on_top_of: inset must be >= 0 and "
                          f"max_tilt between 0 and pi/2")
+    if top.approach_height <= 0 or top.approach_inset < 0:
+        raise RulesError(f"{vals['on_top_of.approach_height'][0]}: unknown.relations.on_top_of: approach_height "
+                         f"must be > 0 and approach_inset >= 0")
     for e in effects:
         if e.test == "relation" and e.relation != "on_top_of":
             raise RulesError(f"{first}: unknown.effects: effect {e.name!r}: unknown relation {e.relation!r} "

@@ -17,6 +17,10 @@ only applies it (docs/unknown.md). Two kinds:
    resting where it was let go) is read ``unknown.release.settle`` seconds
    later. When neither the releasing hand's segment nor a two-hand segment of
    the hold declares that effect, the segment is unknown, with the effect named.
+   It is reported over the act that made the effect: for ``on_top_of``, the
+   frames of the hold up to the release in which the relation's approach holds
+   (the part over the other, coming down onto it: :func:`on_top_approach`);
+   else the releasing hand's segment.
 
 The module never names an activity of its own: every name comes from the rules.
 
@@ -41,7 +45,7 @@ from .records import Segment
 from .rule_defs import FEATURES, OnTopOfDef, Rules, RulesError, UnknownDef
 
 __all__ = ["UnknownSegment", "unknown_segments", "pattern_runs", "release_effects", "on_top_gap",
-           "uncovered_codes"]
+           "on_top_approach", "uncovered_codes"]
 
 #: The eight corners of a unit box (half-extents 1), for a box's lowest and highest points.
 _CORNERS = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
@@ -197,6 +201,85 @@ def on_top_gap(pos_a, quat_a, size_a, pos_b, quat_b, size_b, rel: OnTopOfDef) ->
     return gap
 
 
+def on_top_approach(pos_a, quat_a, size_a, pos_b, quat_b, size_b, rel: OnTopOfDef) -> np.ndarray:
+    """Frame by frame, whether a is being set on b (``on_top_of``'s approach,
+    ``rules/unknown.yaml``, ``relations.on_top_of.approach_*``): over b's upward face (within
+    ``max_tilt`` of horizontal), its centre, seen from b's frame, at least ``approach_inset``
+    inside that face's edges, and a's lowest point from ``gap_min`` up to ``approach_height``
+    times a's own height above b's highest point.
+
+    Poses are arrays of frames: centres (n, 3) and quaternions (n, 4); sizes as for
+    :func:`on_top_gap`. Returns a bool array (n,).
+
+    >>> from vrdemo.reasoner.rules import load_rules
+    >>> top = load_rules().unknown.on_top_of
+    >>> up, box = [(0.0, 0.0, 0.0, 1.0)] * 3, (0.05, 0.05, 0.05)
+    >>> a = [(0, 0, 0.09), (0, 0, 0.2), (0.02, 0, 0.09)]      # 15 mm above; 125 mm; beside
+    >>> on_top_approach(a, up, box, [(0, 0, 0.025)] * 3, up, box, top).tolist()
+    [True, False, False]
+    """
+    pa, qa = np.atleast_2d(np.asarray(pos_a, float)), np.atleast_2d(np.asarray(quat_a, float))
+    pb, qb = np.atleast_2d(np.asarray(pos_b, float)), np.atleast_2d(np.asarray(quat_b, float))
+    ha, hb = np.asarray(size_a, float) / 2, np.asarray(size_b, float) / 2
+    za = quat_rotate(qa[:, None, :], _CORNERS[None] * ha)[..., 2]          # (n, 8)
+    zb = quat_rotate(qb[:, None, :], _CORNERS[None] * hb)[..., 2]
+    low_a = za.min(axis=1) + pa[:, 2]
+    height_a = za.max(axis=1) - za.min(axis=1)
+    gap = low_a - (zb.max(axis=1) + pb[:, 2])
+    ok = (gap >= rel.gap_min) & (gap <= rel.approach_height * height_a)
+    up_in_b = quat_conj_rotate(qb, np.array([0.0, 0.0, 1.0]))             # (n, 3)
+    axis = np.argmax(np.abs(up_in_b), axis=1)
+    rows = np.arange(len(axis))
+    ok &= np.abs(up_in_b[rows, axis]) >= np.cos(rel.max_tilt)
+    centre = quat_conj_rotate(qb, pa - pb)
+    ok &= np.einsum("ij,ij->i", centre, up_in_b) > 0
+    inside = np.abs(centre) <= hb - rel.approach_inset
+    inside[rows, axis] = True
+    return ok & inside.all(axis=1)
+
+
+class _Poses:
+    """The objects' poses at some frames of a recording, kept in one pass over its chunks: every
+    frame of the holds that end in a release (for the relations' approaches), and the settle
+    frames (for the effects)."""
+
+    def __init__(self, want: np.ndarray):
+        self.frames = np.flatnonzero(want)
+        self.pos: list = []
+        self.quat: list = []
+        self._pos = self._quat = None
+
+    def take(self, base: int, chunk) -> None:
+        lo, hi = np.searchsorted(self.frames, [base, base + len(chunk)])
+        if hi > lo:
+            i = self.frames[lo:hi] - base
+            self.pos.append(np.array(chunk.obj_pos[i], float))
+            self.quat.append(np.array(chunk.obj_quat[i], float))
+
+    def _done(self):
+        if self._pos is None:
+            self._pos = np.concatenate(self.pos) if self.pos else np.zeros((0, 0, 3))
+            self._quat = np.concatenate(self.quat) if self.quat else np.zeros((0, 0, 4))
+        return self._pos, self._quat
+
+    def __contains__(self, f) -> bool:
+        k = int(np.searchsorted(self.frames, f))
+        return k < len(self.frames) and self.frames[k] == f and k < len(self._done()[0])
+
+    def __getitem__(self, f):
+        pos, quat = self._done()
+        k = int(np.searchsorted(self.frames, f))
+        return pos[k], quat[k]
+
+    def span(self, s: int, e: int):
+        """``(pos (n, O, 3), quat (n, O, 4))`` of frames ``s..e``, or None unless all are kept."""
+        pos, quat = self._done()
+        lo, hi = np.searchsorted(self.frames, [s, e + 1])
+        if hi - lo != e - s + 1 or hi > len(pos):
+            return None
+        return pos[lo:hi], quat[lo:hi]
+
+
 @dataclass(frozen=True)
 class _Release:
     hand: str
@@ -268,7 +351,9 @@ def _segment_at(segments: list[Segment], frame: int, lo: int) -> Segment | None:
 def release_effects(result, rules: Rules, poses: dict, *, explained: bool = False) -> list[UnknownSegment]:
     """Kind 2: every release whose effect no activity around it produces (with ``explained``:
     every release, the explained ones too, ``why`` saying so). ``poses`` maps frame index ->
-    ``(obj_pos (O, 3), obj_quat (O, 4))``, for the frames :func:`_settle_frame` reads."""
+    ``(obj_pos (O, 3), obj_quat (O, 4))``, for the frames :func:`_settle_frame` reads; kept by
+    :func:`unknown_segments` for every frame of the holds too, it gives an unexplained
+    ``on_top_of`` its approach's span (a plain dict: the releasing hand's segment)."""
     unk = _unknown_def(rules)
     header = result.header
     ids = [o.id for o in header.objects]
@@ -319,6 +404,17 @@ def release_effects(result, rules: Rules, poses: dict, *, explained: bool = Fals
         acts = [(seg.activity, "hand")]
         acts += [(s.activity, "both") for s in by_channel.get("both", [])
                  if s.start <= r.frame - 1 and s.end >= r.hold_start and ids[r.part] in s.objects]
+        # the act whose effect it is: for a relation, the frames of the hold up to the release in
+        # which its approach holds (the part already being set on the other), from the first
+        # (otherwise, or where it does not hold at the release, the releasing hand's segment)
+        start, end = seg.start, seg.end
+        first = None
+        if effect["relation"] == "on_top_of":
+            first = _approach_start(r, index[effect["objects"][1]], poses, sizes, unk.on_top_of)
+        if first is not None:
+            start, end = first, r.frame - 1
+            acts += [(s.activity, "hand") for s in by_channel.get(r.hand, [])
+                     if s.start <= end and s.end >= start and s is not seg]
         produced: dict[str, list[str]] = {}
         for name, scope in acts:
             try:
@@ -332,16 +428,34 @@ def release_effects(result, rules: Rules, poses: dict, *, explained: bool = Fals
                 else f"{effect['effect']} ({effect['objects'][0]})")
         if effect["effect"] in produced:
             if explained:
-                out.append(UnknownSegment(r.hand, seg.start, seg.end, seg.t_start, seg.t_end,
+                out.append(UnknownSegment(r.hand, start, end, float(result.t[start]), float(result.t[end]),
                                           tuple(effect["objects"]), None, effect,
                                           f"explained: {', '.join(produced[effect['effect']])} produces {what}",
                                           seg.activity))
             continue
+        since = (f"; it was being set on {effect['objects'][1]} from {float(result.t[start]):.2f} s"
+                 if first is not None else "")
         out.append(UnknownSegment(
-            r.hand, seg.start, seg.end, seg.t_start, seg.t_end, tuple(effect["objects"]), None, effect,
-            f"letting go of {ids[r.part]} at {t_rel:.2f} s left {what}, an effect none of "
-            f"{', '.join(names)} produces", seg.activity))
+            r.hand, start, end, float(result.t[start]), float(result.t[end]), tuple(effect["objects"]), None,
+            effect, f"letting go of {ids[r.part]} at {t_rel:.2f} s left {what}, an effect none of "
+            f"{', '.join(names)} produces{since}", seg.activity))
     return out
+
+
+def _approach_start(r: _Release, other: int, poses, sizes, rel: OnTopOfDef) -> int | None:
+    """The first frame of the run of frames, ending at the release's last frame held, in which
+    ``on_top_of(part, other)``'s approach holds (None when it does not hold there, or the poses
+    of the hold were not kept)."""
+    span = poses.span(r.hold_start, r.frame - 1) if isinstance(poses, _Poses) else None
+    if span is None or sizes[r.part] is None or sizes[other] is None:
+        return None
+    pos, quat = span
+    ok = on_top_approach(pos[:, r.part], quat[:, r.part], sizes[r.part], pos[:, other], quat[:, other],
+                         sizes[other], rel)
+    if not ok[-1]:
+        return None
+    off = np.flatnonzero(~ok)
+    return r.hold_start + (int(off[-1]) + 1 if len(off) else 0)
 
 
 def _on_top(part: int, frame: int, poses: dict, sizes, asm: _Assemblies, rel: OnTopOfDef):
@@ -385,8 +499,11 @@ def unknown_segments(result, rules: Rules | None = None, recording_path=None, *,
     path = recording_path or result.source
     if not path:
         raise ValueError("unknown_segments: the result names no recording; give recording_path")
-    wanted = {_settle_frame(result, r, unk.settle) for r in _releases(result)}
-    poses: dict = {}
+    want = np.zeros(result.frames, bool)
+    for r in _releases(result):
+        want[r.hold_start:r.frame] = True           # the hold, for the relations' approaches
+        want[_settle_frame(result, r, unk.settle)] = True
+    poses = _Poses(want)
     rep = result.report
     rec = open_recording(path, allow_truncated=bool(getattr(rep, "truncated", False)),
                          skip_bad_frames=bool(getattr(rep, "skipped", None)))
@@ -395,9 +512,7 @@ def unknown_segments(result, rules: Rules | None = None, recording_path=None, *,
     def chunks():
         nonlocal base
         for c in rec.chunks():
-            for f in wanted:
-                if base <= f < base + len(c):
-                    poses[f] = (c.obj_pos[f - base].copy(), c.obj_quat[f - base].copy())
+            poses.take(base, c)
             base += len(c)
             yield c
 

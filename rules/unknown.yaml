@@ -76,3 +76,18 @@ unknown:
       # rad: b's upward face is within this of horizontal (20 degrees); a part
       # leaning on a tilted one rests against it, not on top of it.
       max_tilt: 0.35
+      # The relation's approach: the act that makes it. An unexplained
+      # on_top_of effect is reported over the frames of the same hold, up to
+      # the release, in which the part let go was already being set on the
+      # other: over its upward face (the tilt above) and coming down onto it.
+      # Ratio: a's lowest point from gap_min up to this many of a's own
+      # heights above b's top. A person setting something down brings it over
+      # its support with room to see and steer it, its bottom clear of the
+      # support's top by less than its own size, then lowers it the last
+      # stretch straight down; higher up it is still being carried.
+      approach_height: 1.0
+      # m: and a's centre, seen from b's frame, this far inside the edges of
+      # b's upward face at least: aligned over it, as a part is before it is
+      # lowered onto a support (a part still sliding in sideways at hover
+      # height is carried, not yet set down).
+      approach_inset: 0.015

@@ -35,10 +35,11 @@ def _min_jerk(a, b, n):
     return np.asarray(a, float) + np.outer(s, np.asarray(b, float) - np.asarray(a, float))
 
 
-def blocks_recording(path, goal, *, air_grip=False):
+def blocks_recording(path, goal, *, air_grip=False, hover=None):
     """One right hand, three 5 cm blocks on the table: the hand reaches block_2, grips it, carries
     it to ``goal`` (its centre), sets it down, opens and retreats. With ``air_grip``, the hand then
-    closes its grip on nothing and waves it about for a second."""
+    closes its grip on nothing and waves it about for a second. With ``hover`` (m), the carry
+    ends ``hover`` above ``goal`` and the block is then lowered straight down onto it (0.5 s)."""
     blocks = {"block_1": (0.0, 0.0, 0.025), "block_2": (0.3, 0.0, 0.025), "block_3": (-0.3, 0.2, 0.025)}
     objects = [{"id": b, "type": "block", "size": list(BLOCK)} for b in blocks]
     lines = [header_dict(objects=objects, hands=("right",), task="blocks")]
@@ -57,8 +58,13 @@ def blocks_recording(path, goal, *, air_grip=False):
         still(p, 1, 0)
     still(above_b2, 18, 0)
     still(above_b2, 27, 1, blocks["block_2"])                     # grip: take
-    b2_path = np.vstack([_min_jerk(blocks["block_2"], [0.15, 0.0, 0.16], 50),
-                         _min_jerk([0.15, 0.0, 0.16], goal, 58)])
+    if hover is None:
+        b2_path = np.vstack([_min_jerk(blocks["block_2"], [0.15, 0.0, 0.16], 50),
+                             _min_jerk([0.15, 0.0, 0.16], goal, 58)])
+    else:
+        above = np.asarray(goal, float) + [0.0, 0.0, hover]
+        b2_path = np.vstack([_min_jerk(blocks["block_2"], [0.15, 0.0, 0.16], 50),
+                             _min_jerk([0.15, 0.0, 0.16], above, 58), _min_jerk(above, goal, 45)])
     for b in b2_path:                                             # carry and set down
         still(b + [0, 0, GRIP_ABOVE], 1, 1, b)
     goal = np.asarray(goal, float)
@@ -111,6 +117,73 @@ def test_setting_a_block_down_on_another_is_an_effect_no_activity_produces(stack
     assert u.end == released and u.activity in {"Take", "PutSomethingSomewhere"}
     assert u.t_start == res.t[u.start] and u.t_end == res.t[u.end]
     assert "on_top_of(block_2, block_1)" in u.why and "Stack" not in u.why
+
+
+def test_the_unknown_segment_covers_the_lowering_onto_the_block(tmp_path, model, rules):
+    """The act whose effect is unexplained: the frames of the hold up to the release in which
+    on_top_of's approach holds (block_2 over block_1's top face, its centre 15 mm inside the edges,
+    its bottom at most its own height above block_1's top): the hover and the straight lowering,
+    from where the carry brings it over block_1, not the carry before."""
+    hover = 0.03
+    path = blocks_recording(tmp_path / "lower.jsonl", ON_BLOCK_1, hover=hover)
+    res = reason(path, model)
+    (u,) = unknown_segments(res, rules, model=model)
+    assert u.effect["objects"] == ["block_2", "block_1"] and u.channel == "right"
+    held = np.flatnonzero(res.in_hand[:, 0] == 1)
+    assert u.end == held[-1]
+    # the built poses of block_2 over the hold: the approach, frame by frame
+    b2 = np.array([0.3, 0.0, 0.025])
+    pos = []
+    import json
+    for line in Path(path).read_text().splitlines()[1:]:
+        f = json.loads(line)
+        b2 = np.asarray(f.get("objects", {}).get("block_2", {}).get("pos", b2), float)
+        pos.append(b2)
+    pos = np.array(pos)
+    over = (np.abs(pos[:, :2]).max(axis=1) <= 0.025 - 0.015) & (pos[:, 2] - 0.025 - 0.05 <= 0.05)
+    lowering = held[np.isclose(pos[held, 0], 0) & np.isclose(pos[held, 1], 0)
+                    & (pos[held, 2] < 0.075 + hover - 1e-9)]
+    assert len(lowering) > 40
+    assert u.start <= lowering[0] and u.end >= lowering[-1]              # the lowering is covered
+    assert over[u.start:u.end + 1].all() and not over[u.start - 1]        # from where the approach holds
+    assert u.start > held[0] + 60                                       # not the whole carry
+    # it spans more than the hand's segment at the release, and says from when
+    seg = max((s for s in res.segments if s.channel == "right" and s.start <= u.end), key=lambda s: s.start)
+    assert u.start < seg.start and "being set on block_1 from" in u.why
+    # the same lowering, set down beside block_1, is explained: it rests
+    beside = blocks_recording(tmp_path / "beside.jsonl", ON_TABLE, hover=hover)
+    assert unknown_segments(reason(beside, model), rules, model=model) == []
+    # an activity of the lowering (not the one at the release) that produces on_top_of explains it
+    lowered = {s.activity for s in res.segments if s.channel == "right" and s.start <= u.end and s.end >= u.start}
+    assert {"PutSomethingSomewhere", "Take"} <= lowered and seg.activity == "Take"
+    d = tmp_path / "user"
+    d.mkdir()
+    src = (ROOT / "rules" / "activities.yaml").read_text()
+    put = src.index("name: PutSomethingSomewhere")
+    i = src.index("produces: [rests]", put)
+    (d / "activities.yaml").write_text(src[:i] + "produces: [rests, on_top_of]" + src[i + len("produces: [rests]"):])
+    for name in ("attributes.yaml", "plans.yaml", "unknown.yaml"):
+        (d / name).write_text((ROOT / "rules" / name).read_text())
+    mine = load_rules([d], packaged=False)
+    assert mine.activity("Take").produces == ("rests",)
+    assert unknown_segments(res, mine) == []
+
+
+def test_the_approach_of_on_top_of(rules):
+    from vrdemo.reasoner.unknown import on_top_approach
+    top = rules.unknown.on_top_of
+    z = np.array([0.075, 0.09, 0.12, 0.125, 0.13, 0.065, 0.05])       # block_2's centre heights
+    a = np.column_stack([np.zeros_like(z), np.zeros_like(z), z])
+    b = np.tile([0.0, 0.0, 0.025], (len(z), 1))
+    ups = np.tile(UP, (len(z), 1))
+    # resting (0), 15 mm, 45 mm, 50 mm (its own height), 55 mm above; 10 mm into it; below it
+    assert on_top_approach(a, ups, BLOCK, b, ups, BLOCK, top).tolist() == [True] * 4 + [False] * 3
+    # sideways: within 10 mm of the centre on each axis of block_1's top face (25 mm less the inset)
+    a = np.array([[0.009, 0.009, 0.1], [0.011, 0.0, 0.1], [0.0, -0.011, 0.1]])
+    assert on_top_approach(a, ups[:3], BLOCK, b[:3], ups[:3], BLOCK, top).tolist() == [True, False, False]
+    # a tilted support has no top face
+    tilt = (float(np.sin(np.pi / 12)), 0.0, 0.0, float(np.cos(np.pi / 12)))
+    assert not on_top_approach([(0, 0, 0.1)], [UP], BLOCK, [(0, 0, 0.025)], [tilt], BLOCK, top).any()
 
 
 def test_the_same_set_down_on_the_table_is_no_unknown(tmp_path, model, rules):
@@ -208,6 +281,7 @@ def test_the_criteria_are_the_rules(rules):
     assert rules.activity("PutSomethingSomewhere").produces == ("rests",)
     assert rules.activity("Reach").produces == ()
     assert u.min_duration == 0.4 and u.on_top_of.gap_max == 0.01
+    assert u.on_top_of.approach_height == 1.0 and u.on_top_of.approach_inset == 0.015
     # the two-hand carry far apart is left undefined on purpose; the still hover is not
     assert {tuple(v.items()) for v in uncovered_codes("both", rules).values()}.isdisjoint(
         {(("Moving", "Move"), ("ObjectDistance", "far"), ("CollideFlag", "False"), ("ConnectFlag", "False"))})
@@ -228,6 +302,7 @@ def test_bad_unknown_sections_are_refused(tmp_path):
                                       "ObjectInHand: 'Null', ObjectActedOn: 'Null', HandState: Close}, "
                                       "produces: [Vanish]}\n")
     assert "gap_min" in _bad(tmp_path, "unknown:\n  relations:\n    on_top_of: {gap_min: 0.02}\n")
+    assert "approach_height" in _bad(tmp_path, "unknown:\n  relations:\n    on_top_of: {approach_height: 0}\n")
     assert "colour" in _bad(tmp_path, "unknown:\n  colour: red\n")
     assert "why" in _bad(tmp_path, "unknown:\n  patterns:\n    not_new:\n      - scope: hand\n"
                                    "        when: {Moving: Move}\n")
