@@ -110,3 +110,14 @@ def test_a_server_and_two_headsets_then_sigterm_stops_it_cleanly(tmp_path):
                     for s in sessions if (tmp_path / "live" / s / f"{s}.frames.csv").exists())
     assert frames == [150, 200]
     assert f"listening on 127.0.0.1:{port}" in out
+
+
+def test_a_stacking_played_live_says_at_its_end_what_no_known_activity_explains(tmp_path, capsys):
+    from test_unknown import ON_BLOCK_1, blocks_recording
+    rec = blocks_recording(tmp_path / "stack.jsonl", ON_BLOCK_1)
+    code, out, err = run_cli(capsys, "online", rec, "--speed", "0", "--out", tmp_path / "live", "--no-png")
+    assert code == 0, err
+    said = [x for x in out.splitlines() if " unknown " in x]
+    assert len(said) == 1 and "on_top_of(block_2, block_1)" in said[0] and said[0].endswith("(vrdemo learn stack.jsonl)")
+    events = [json.loads(x) for x in (tmp_path / "live" / "stack" / "stack.events.jsonl").read_text().splitlines()]
+    assert [e["effect"]["objects"] for e in events if e["event"] == "unknown"] == [["block_2", "block_1"]]

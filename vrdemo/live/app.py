@@ -94,6 +94,11 @@ def event_line(event: dict) -> str | None:
         delay = (f", {event['delay_s']:.3f} s after the person" if event.get("delay_s") is not None
                  and event.get("status") == "started" else "")
         return f"{s}: robot {event['status']} {event.get('step')}{delay}"
+    if e == "unknown":
+        what = (f"{event['effect']['effect']}({', '.join(event['effect']['objects'])})" if event.get("effect")
+                else ", ".join(f"{k} {v}" for k, v in (event.get("pattern") or {}).items()))
+        return (f"{s}: {_t(event['t_end'])}  unknown {event['channel']} {event['t_start']:.3f}-{event['t_end']:.3f} s: "
+                f"{what} (vrdemo learn {s}.jsonl)")
     if e == "revised":
         return f"{s}: the final plan differs from steps said live: {', '.join(event['steps'])}"
     if e == "end":

@@ -24,7 +24,9 @@ begins, and the joins' frames, taken from the last seconds of frames as they
 pass). At :meth:`LiveSession.close` the received recording is reasoned by
 the batch pipeline into the files ``vrdemo reason --out DIR --frames
 --segments --facts --taskgraph --png`` writes, so a live session leaves what
-an offline run leaves, and each file appears whole or not at all.
+an offline run leaves, and each file appears whole or not at all; then the
+segments no known activity explains (:mod:`vrdemo.reasoner.unknown`) are
+said, one ``unknown`` event each.
 """
 from __future__ import annotations
 
@@ -143,6 +145,7 @@ class LiveSession:
         self._last_start = 0
         self._summary: SessionSummary | None = None
         self._live_plan: dict | None = None
+        self._unknown: list = []              # the segments no known activity explains, found at the end
         self._header_lines: list[bytes] = []  # the lines up to the header (blank ones before it, kept too)
         self._part: Path | None = None        # the received recording, made once a header is read
 
@@ -410,6 +413,8 @@ class LiveSession:
                                        plan, self._live_plan)
         if revised:
             self._emit("revised", steps=revised)
+        for u in self._unknown:                     # what no known activity explains (docs/unknown.md)
+            self._emit("unknown", **u.to_dict())
         self._emit("end", frames=self.frames, reason=reason, files=[p.name for p in files])
         return self._summary
 
@@ -436,6 +441,8 @@ class LiveSession:
         job = ReasonJob(self.model, allow_truncated=True, min_frames=self.options.min_frames,
                         keep=True, out=str(out), outputs=outputs)
         res, _, _ = job(str(rec))
+        from vrdemo.reasoner.unknown import unknown_segments
+        self._unknown = unknown_segments(res, self.model.rules, model=self.model)
         plan_path = out / output_name(rec, "taskgraph", ".json")
         final = json.loads(plan_path.read_text())
         return [rec] + [out / output_name(rec, what, ending) for what, ending in outputs], final
