@@ -1,7 +1,8 @@
 """Live: eight headsets at 90 Hz over TCP, from a frame's arrival to its labels being final.
 
-Eight clients, in a process of their own, send the example recording
-truss_p1 (2 hands, 3 parts) line by line at its own rate to the live server
+Eight clients, in a process of their own, send the example recordings
+truss_p1 to truss_p8 (eight people; 2 hands, 3 parts), one each, line by
+line at their own rate to the live server
 (:class:`vrdemo.live.server.LiveServer`, on loopback, in a thread), each
 for ``seconds`` of demonstration. Every line's send time is kept; the
 sessions are the real :class:`~vrdemo.live.session.LiveSession` s, noting
@@ -18,6 +19,7 @@ frame lost or reordered.
 from __future__ import annotations
 
 import asyncio
+import gc
 import gzip
 import socket
 import threading
@@ -27,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 import common as C
+from vrdemo.options import fewer_collections
 
 NAME = "live"
 TARGET_P99 = 5e-3
@@ -34,8 +37,9 @@ CLIENTS = 8
 EXAMPLE = Path(__file__).resolve().parent.parent / "sim" / "examples" / "truss_p1.jsonl.gz"
 
 
-def _lines(seconds: float) -> list[bytes]:
-    lines = gzip.open(EXAMPLE, "rb").read().splitlines(keepends=True)
+def _lines(seconds: float, k: int = 0) -> list[bytes]:
+    """The first ``seconds`` of example truss_p{k+1}: each client is another person."""
+    lines = gzip.open(EXAMPLE.parent / f"truss_p{k % 8 + 1}.jsonl.gz", "rb").read().splitlines(keepends=True)
     return lines[:1 + int(seconds * 90)]
 
 
@@ -72,14 +76,14 @@ import json, sys, threading, time
 sys.path.insert(0, sys.argv[4])
 import bench_live as B
 port, clients, seconds = int(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3])
-lines = B._lines(seconds)
 sent = [[] for _ in range(clients)]
 replies = []
 start = time.perf_counter() + 0.5
 threads = []
 for k in range(clients):            # connected one after the other: the server's k-th session is client k
     # headsets are not in step with each other: client k sends k / clients of a frame's interval later
-    t = threading.Thread(target=B._client, args=(port, lines, sent[k], start + k / (clients * 90.0), replies))
+    t = threading.Thread(target=B._client, args=(port, B._lines(seconds, k), sent[k], start + k / (clients * 90.0),
+                                                 replies))
     t.start()
     threads.append(t)
     time.sleep(0.05)
@@ -125,7 +129,7 @@ def _timed_session(model, out: list):
     return make
 
 
-def _live(model, lines, clients: int, seconds: float):
+def _live(model, clients: int, seconds: float):
     from vrdemo.live.server import LiveServer, ServerOptions
     from vrdemo.live.session import warm_up
     warm_up(model)                               # as vrdemo online --listen does before it listens
@@ -147,11 +151,14 @@ def _live(model, lines, clients: int, seconds: float):
         ready.set()
     server = LiveServer(model, ServerOptions(port=0, png=False), session_factory=make)
     th = threading.Thread(target=lambda: asyncio.run(server.run(stop, listening)), daemon=True)
-    th.start()
-    ready.wait(30)
-    sent, replies = _send_from_another_process(where["port"], clients, seconds)
-    stop.set()
-    th.join(60)
+    gc_was = gc.get_threshold()
+    with fewer_collections():                    # as every vrdemo command runs (vrdemo.cli.main)
+        th.start()
+        ready.wait(30)
+        sent, replies = _send_from_another_process(where["port"], clients, seconds)
+        stop.set()
+        th.join(60)
+    assert gc.get_threshold() == gc_was
     delays, lost = [], 0
     for k in range(clients):
         labelled = []
@@ -188,7 +195,7 @@ async def _bare_server(port_box: dict, stop: asyncio.Event, got: list):
         await stop.wait()
 
 
-def _bare(lines, clients: int, seconds: float):
+def _bare(clients: int, seconds: float):
     got: list = []
     box: dict = {}
     loop = asyncio.new_event_loop()
@@ -206,17 +213,17 @@ def _bare(lines, clients: int, seconds: float):
 def run(quick: bool, seed: int = 0):
     model, how = C.get_model()
     seconds = 6.0 if quick else 20.0
-    lines = _lines(seconds)
-    delays, lost, ended = _live(model, lines, CLIENTS, seconds)
-    base = _bare(lines, CLIENTS, seconds)
+    delays, lost, ended = _live(model, CLIENTS, seconds)
+    base = _bare(CLIENTS, seconds)
     p50, p99, mx = (float(np.percentile(delays, 50)), float(np.percentile(delays, 99)), float(delays[-1]))
     b50, b99 = float(np.percentile(base, 50)), float(np.percentile(base, 99))
     rows = [[f"live server, {CLIENTS} clients at 90 Hz: labels out - releasing frame sent",
              C.ms(p50), C.ms(p99), C.ms(mx), f"{len(delays):,}"],
             [f"bare asyncio line server + json.loads, {CLIENTS} clients (baseline)",
              C.ms(b50), C.ms(b99), C.ms(float(base[-1])), f"{len(base):,}"]]
-    notes = [f"model: {how}; each client sends {len(lines) - 1:,} frames of {EXAMPLE.name} ({seconds:g} s) "
-             f"at its own rate; {ended} of {CLIENTS} sessions ended with their end reply; frames lost or "
+    notes = [f"model: {how}; each client sends the first {seconds:g} s of truss_p1..p8 (one each, {len(delays):,} "
+             f"frames labelled before the ends) at its own rate; the server with Python's cycle collector less "
+             f"often, as every vrdemo command runs it; {ended} of {CLIENTS} sessions ended with their end reply; frames lost or "
              f"unlabelled: {lost}",
              f"ratio p99 live / bare = {p99 / b99:.1f}x; p50 {p50 / b50:.1f}x",
              f"target: p99 <= {TARGET_P99 * 1e3:.0f} ms and no frame lost -> "
