@@ -151,16 +151,19 @@ class _Followed:
         return getattr(self.session, name)
 
     def close(self, reason: str | None = None) -> SessionSummary:
-        summary = self.session.close(reason)
-        if self.report is None:
-            if summary.live_plan is None:
-                self.follower.close()
-                self._say(f"{summary.name}: the robot did nothing: no plan step ({summary.reason or 'no frames'})")
-            else:                                # the steps as said live, their ids the follower's
-                recording = str(summary.files[0]) if summary.files else None
-                self.report = self.follower.finish(summary.live_plan, recording=recording)
-                self._say(f"{summary.name}: the robot's run:\n{self.report.to_text()}")
-        return summary
+        return self.session.close(reason, then=self._finish)
+
+    def _finish(self, summary: SessionSummary) -> None:
+        """The demonstration has ended: the robot performs what is left and is judged."""
+        if self.report is not None:
+            return
+        if summary.live_plan is None:
+            self.follower.close()
+            self._say(f"{summary.name}: the robot did nothing: no plan step ({summary.reason or 'no frames'})")
+            return
+        recording = str(summary.files[0]) if summary.files else None   # the steps as said live, their ids
+        self.report = self.follower.finish(summary.live_plan, recording=recording)
+        self._say(f"{summary.name}: the robot's run:\n{self.report.to_text()}")
 
 
 def _sinks(options: LiveOptions, say: Callable[[str], None], stack: contextlib.ExitStack):

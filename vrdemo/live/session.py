@@ -375,12 +375,15 @@ class LiveSession:
 
     # --- the end -----------------------------------------------------------------------------------
 
-    def close(self, reason: str | None = None) -> SessionSummary:
+    def close(self, reason: str | None = None, then: Callable[["SessionSummary"], None] | None = None
+              ) -> SessionSummary:
         """End the session: the labels held back, the last steps, the files written whole, ``end``.
 
         ``reason``: why it ends early (a fault), said in the ``end`` event; the
-        files are still written from the lines read whole before it. Closing
-        twice gives the first summary.
+        files are still written from the lines read whole before it. ``then``
+        runs with the summary before the ``end`` event (the robot's last steps,
+        whose events belong to the session). Closing twice gives the first
+        summary.
         """
         if self._summary is not None:
             return self._summary
@@ -415,6 +418,8 @@ class LiveSession:
             self._emit("revised", steps=revised)
         for u in self._unknown:                     # what no known activity explains (docs/unknown.md)
             self._emit("unknown", **u.to_dict())
+        if then is not None:
+            then(self._summary)
         self._emit("end", frames=self.frames, reason=reason, files=[p.name for p in files])
         return self._summary
 
