@@ -202,11 +202,6 @@ class OnlineRecogniser:
         self.labelled = 0
 
     @property
-    def pending_frames(self) -> int:
-        """Frames pushed whose labels are not out yet."""
-        return self.pushed - self.labelled
-
-    @property
     def lookahead_s(self) -> float:
         """How long after a frame (in the recording's time) its labels come out, at most: the centred
         speed window's half (the attributes wait for the frames after it), the onset stage's walk

@@ -35,6 +35,14 @@ __all__ = ["RulesError", "Thresholds", "AttributeDef", "ActivityDef", "Primitive
            "parse_rules", "packaged_rules", "SCOPES", "ROLES", "FEATURES", "REQUIRED_THRESHOLDS", "packaged_rules_dir"]
 
 
+
+def _only_keys(d: dict, keys, where: str) -> None:
+    """A rules entry has no key but ``keys``: else one line naming the entry and the key."""
+    for key in d:
+        if key not in keys:
+            raise RulesError(f"{where}: unknown key {key!r}")
+
+
 @lru_cache(maxsize=1)
 def packaged_rules() -> Rules:
     """The packaged rules, read once: the vocabulary of every function given no :class:`Rules`."""
@@ -221,9 +229,7 @@ def _parse_activity(src: str, i: int, act, attributes: dict) -> ActivityDef:
         raise RulesError(f"{where}: an activity needs a name")
     name = act["name"]
     where = f"{src}: activity {name!r}"
-    for key in act:
-        if key not in _ACTIVITY_KEYS:
-            raise RulesError(f"{where}: unknown key {key!r}")
+    _only_keys(act, _ACTIVITY_KEYS, where)
     role = act.get("role", "action")
     if role not in ROLES:
         raise RulesError(f"{where}: role must be one of {', '.join(ROLES)}, got {role!r}")
@@ -341,9 +347,7 @@ def _parse_primitives(src: str, section, out: dict) -> None:
         where = f"{src}: primitive {name!r}"
         if not isinstance(d, dict):
             raise RulesError(f"{where}: must be a mapping with postcondition and time_limit")
-        for key in d:
-            if key not in ("postcondition", "time_limit", "does"):
-                raise RulesError(f"{where}: unknown key {key!r}")
+        _only_keys(d, ("postcondition", "time_limit", "does"), where)
         post, limit = d.get("postcondition"), d.get("time_limit")
         if not isinstance(post, str) or not post:
             raise RulesError(f"{where}: needs a postcondition (the check made after it)")
@@ -360,9 +364,7 @@ def _parse_plans(raw_plans, primitives: dict, names: dict) -> dict:
         if not isinstance(plan, dict) or not isinstance(plan.get("activity"), str):
             raise RulesError(f"{where}: a plan needs an activity")
         where = f"{src}: plan of {plan['activity']!r}"
-        for key in plan:
-            if key not in ("activity", "do"):
-                raise RulesError(f"{where}: unknown key {key!r}")
+        _only_keys(plan, ("activity", "do"), where)
         if plan["activity"] not in names:
             raise RulesError(f"{where}: {plan['activity']!r} is not an activity")
         do = plan.get("do")
@@ -459,9 +461,7 @@ def _parse_not_new(where: str, src: str, entries, attributes: dict) -> list[NotN
         w = f"{where}[{i}]"
         if not isinstance(e, dict):
             raise RulesError(f"{w}: must be a mapping with scope, when and why")
-        for key in e:
-            if key not in ("scope", "when", "why"):
-                raise RulesError(f"{w}: unknown key {key!r}")
+        _only_keys(e, ("scope", "when", "why"), w)
         scope = e.get("scope", "hand")
         if scope not in SCOPES:
             raise RulesError(f"{w}: unknown scope {scope!r} (expected hand or both)")
@@ -480,9 +480,7 @@ def _parse_effects(where: str, entries) -> list[EffectDef]:
         w = f"{where}[{i}]"
         if not isinstance(e, dict) or not isinstance(e.get("name"), str) or not e["name"]:
             raise RulesError(f"{w}: an effect needs a name")
-        for key in e:
-            if key not in ("name", "holds", "relation", "description"):
-                raise RulesError(f"{w}: unknown key {key!r}")
+        _only_keys(e, ("name", "holds", "relation", "description"), w)
         test = e.get("holds")
         if test not in EFFECT_TESTS:
             raise RulesError(f"{w}: holds must be one of {', '.join(EFFECT_TESTS)}, got {test!r}")

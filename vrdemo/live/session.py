@@ -137,7 +137,7 @@ class LiveSession:
         self._steps: list[dict] = []          # published, in the order they became final
         self._step_ids: dict = {}             # step_key -> live id
         self._ended_wall: dict = {}
-        self._closed_to: dict = {}            # channel -> last frame of its closed segments
+        self._closed_t: dict = {}             # channel -> the end time of its last closed segment (-1: none)
         self._poses: _Poses | None = None
         self._snaps_seen = 0
         self._file = None
@@ -248,7 +248,7 @@ class LiveSession:
         self.header = header
         keep = int(self._rec.lookahead_s * header.rate_hz) + self.options.min_frames + int(header.rate_hz) + 2
         self._poses = _Poses(header, keep)
-        self._closed_to = {ch: -1 for ch in (*header.hands, "both")}
+        self._closed_t = {ch: -1.0 for ch in (*header.hands, "both")}
         from vrdemo.reasoner.taskgraph import idle_activities
         self._idle = idle_activities(self.model.rules)
         self._waiting: list[float] = []       # ends of the segments that may be steps, not yet past the look-ahead
@@ -280,7 +280,7 @@ class LiveSession:
         if segs:
             for s in segs:
                 self._poses.keep(s.start - 1, s.start, s.end, s.end + 1)
-                self._closed_to[s.channel] = max(self._closed_to.get(s.channel, -1), s.end)
+                self._closed_t[s.channel] = max(self._closed_t.get(s.channel, -1.0), s.t_end)
                 self._emit("segment", channel=s.channel, activity=s.activity, start=s.start, end=s.end,
                            t_start=s.t_start, t_end=s.t_end, object_in_hand=s.object_in_hand,
                            object_acted_on=s.object_acted_on)
@@ -293,8 +293,7 @@ class LiveSession:
         every channel: the plan is made from every segment so far (tens of microseconds a segment)."""
         if not self._waiting:
             return
-        margin = self.plan_lookahead_s + 1.0 / self.header.rate_hz
-        closed_t = min((self._t_of(ch) for ch in self._closed_to), default=-1.0)
+        margin, closed_t = self._frontier()
         if min(self._waiting) + margin > closed_t:
             return
         self._waiting = [t for t in self._waiting if t + margin > closed_t]
@@ -323,8 +322,7 @@ class LiveSession:
     def _steps_final(self, everything: bool = False) -> None:
         """Publish the plan steps that became final; ``everything``: the recording has ended."""
         doc = self._plan()
-        margin = self.plan_lookahead_s + 1.0 / self.header.rate_hz
-        closed_t = min((self._t_of(ch) for ch in self._closed_to), default=-1.0)
+        margin, closed_t = self._frontier()
         ids = {}                                  # the plan's id -> live id, of the steps final now
         new = []
         for s in doc["steps"]:
@@ -365,13 +363,9 @@ class LiveSession:
         return any(o.get("hand") == step["hand"] and o["t_start"] >= step["t_end"] and o is not step
                    for o in steps)
 
-    def _t_of(self, channel: str) -> float:
-        """The time of the last frame of a channel's closed segments (-1: none)."""
-        end = self._closed_to.get(channel, -1)
-        for s in reversed(self._segments):
-            if s.channel == channel and s.end == end:
-                return s.t_end
-        return -1.0
+    def _frontier(self) -> tuple[float, float]:
+        """The plan look-ahead (with a frame), and the time up to which every channel's segments are closed."""
+        return self.plan_lookahead_s + 1.0 / self.header.rate_hz, min(self._closed_t.values(), default=-1.0)
 
     # --- the end -----------------------------------------------------------------------------------
 

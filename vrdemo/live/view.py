@@ -278,15 +278,18 @@ class _Handler(BaseHTTPRequestHandler):
 
     # -- answers -------------------------------------------------------------------------------
 
-    def _send_file(self, name: str) -> None:
-        body = self.server.page[name]
-        self.send_response(HTTPStatus.OK)
-        self.send_header("Content-Type", PAGE_FILES[name])
+    def _send(self, status: HTTPStatus, content_type: str, body: bytes) -> None:
+        """One whole answer: never cached, with the headers every answer has."""
+        self.send_response(status)
+        self.send_header("Content-Type", content_type)
         self.send_header("Content-Length", str(len(body)))
         self.send_header("Cache-Control", "no-store")
         self._security_headers()
         self.end_headers()
         self.wfile.write(body)
+
+    def _send_file(self, name: str) -> None:
+        self._send(HTTPStatus.OK, PAGE_FILES[name], self.server.page[name])
 
     def _send_snapshot(self, session: str) -> None:
         """The session's latest image; the name must be one of the hub's sessions (never a path)."""
@@ -295,22 +298,10 @@ class _Handler(BaseHTTPRequestHandler):
         if png is None:
             self._send_text(HTTPStatus.NOT_FOUND, b"404 no snapshot for that session\n")
             return
-        self.send_response(HTTPStatus.OK)
-        self.send_header("Content-Type", "image/png")
-        self.send_header("Content-Length", str(len(png)))
-        self.send_header("Cache-Control", "no-store")
-        self._security_headers()
-        self.end_headers()
-        self.wfile.write(png)
+        self._send(HTTPStatus.OK, "image/png", png)
 
     def _send_text(self, status: HTTPStatus, body: bytes) -> None:
-        self.send_response(status)
-        self.send_header("Content-Type", "text/plain; charset=utf-8")
-        self.send_header("Content-Length", str(len(body)))
-        self.send_header("Cache-Control", "no-store")
-        self._security_headers()
-        self.end_headers()
-        self.wfile.write(body)
+        self._send(status, "text/plain; charset=utf-8", body)
 
     def _security_headers(self) -> None:
         """The headers of every answer: nothing loaded from elsewhere; the cookie, when the token came in the query."""
